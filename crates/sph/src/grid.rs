@@ -1,0 +1,313 @@
+//! Uniform grid for neighbour search.
+//!
+//! The cell size equals the support radius, so the neighbours of a particle lie in its own
+//! cell and the 26 around it. Points are sorted by the Morton (z-order) key of their cell,
+//! which makes the points of one cell contiguous and puts neighbouring cells near each other
+//! in memory. Occupied cells are found through a small open-addressing hash table, so the grid
+//! costs memory in proportion to the number of points, not to the size of the domain.
+//!
+//! Cell coordinates are offset by 2²⁰ and packed with 21 bits per axis: the grid spans about
+//! ±10⁶ cells in every direction (±100 km at h = 0.1 m). The world's domain bounds keep
+//! particles well inside that range.
+
+use glam::{IVec3, Vec3};
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Offset added to cell coordinates before packing them into a key.
+const KEY_OFFSET: i32 = 1 << 20;
+/// Largest coordinate (after offset) that a key can hold.
+const KEY_MAX: i32 = (1 << 21) - 1;
+/// Key that no cell has.
+const EMPTY_KEY: u64 = u64::MAX;
+
+/// Cell coordinates of a point.
+#[inline]
+pub fn cell_of(p: Vec3, inv_cell_size: f32) -> IVec3 {
+    (p * inv_cell_size).floor().as_ivec3()
+}
+
+/// Spreads the lowest 21 bits of `v` so that there are two zero bits between each.
+#[inline]
+fn spread_bits(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    x = (x | (x << 2)) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Morton key of a cell (coordinates are clamped to the representable range).
+#[inline]
+pub fn cell_key(c: IVec3) -> u64 {
+    let f = |v: i32| (v.saturating_add(KEY_OFFSET)).clamp(0, KEY_MAX) as u64;
+    spread_bits(f(c.x)) | (spread_bits(f(c.y)) << 1) | (spread_bits(f(c.z)) << 2)
+}
+
+/// Hash table from cell key to the index of the cell in a [`CellGrid`].
+#[derive(Debug, Default, Clone)]
+struct CellTable {
+    keys: Vec<u64>,
+    values: Vec<u32>,
+    mask: usize,
+}
+
+impl CellTable {
+    fn clear_for(&mut self, cells: usize) {
+        let capacity = (cells * 2).next_power_of_two().max(16);
+        self.keys.clear();
+        self.keys.resize(capacity, EMPTY_KEY);
+        self.values.clear();
+        self.values.resize(capacity, 0);
+        self.mask = capacity - 1;
+    }
+
+    #[inline]
+    fn slot(&self, key: u64) -> usize {
+        // Fibonacci hashing of the key
+        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 20) as usize & self.mask
+    }
+
+    fn insert(&mut self, key: u64, value: u32) {
+        let mut s = self.slot(key);
+        while self.keys[s] != EMPTY_KEY {
+            s = (s + 1) & self.mask;
+        }
+        self.keys[s] = key;
+        self.values[s] = value;
+    }
+
+    #[inline]
+    fn get(&self, key: u64) -> Option<u32> {
+        if self.keys.is_empty() {
+            return None;
+        }
+        let mut s = self.slot(key);
+        loop {
+            let k = self.keys[s];
+            if k == key {
+                return Some(self.values[s]);
+            }
+            if k == EMPTY_KEY {
+                return None;
+            }
+            s = (s + 1) & self.mask;
+        }
+    }
+}
+
+/// The occupied cells of a point set that has been sorted by cell key.
+#[derive(Debug, Default, Clone)]
+pub struct CellGrid {
+    cell_size: f32,
+    inv_cell_size: f32,
+    /// Cell key of each point, in sorted order.
+    keys: Vec<u64>,
+    /// Start of each occupied cell in the sorted point order; one extra entry at the end.
+    cell_start: Vec<u32>,
+    table: CellTable,
+    pairs: Vec<(u64, u32)>,
+}
+
+impl CellGrid {
+    /// An empty grid with cells of this size.
+    pub fn new(cell_size: f32) -> Self {
+        Self {
+            cell_size,
+            inv_cell_size: 1.0 / cell_size,
+            ..Default::default()
+        }
+    }
+
+    /// Edge length of a cell.
+    pub fn cell_size(&self) -> f32 {
+        self.cell_size
+    }
+
+    /// One over the cell size.
+    #[inline]
+    pub fn inv_cell_size(&self) -> f32 {
+        self.inv_cell_size
+    }
+
+    /// Changes the cell size; the grid must be rebuilt afterwards.
+    pub fn set_cell_size(&mut self, cell_size: f32) {
+        self.cell_size = cell_size;
+        self.inv_cell_size = 1.0 / cell_size;
+        self.clear();
+    }
+
+    /// Forgets all points.
+    pub fn clear(&mut self) {
+        self.keys.clear();
+        self.cell_start.clear();
+        self.cell_start.push(0);
+        self.table.clear_for(0);
+    }
+
+    /// Computes the order that sorts `points` by cell and writes it to `order`
+    /// (new index k holds old index `order[k]`). Call [`CellGrid::build_sorted`] after
+    /// the points have been put in that order.
+    pub fn sort_order(&mut self, points: &[Vec3], order: &mut Vec<u32>) {
+        let inv = self.inv_cell_size;
+        self.pairs.clear();
+        self.pairs.resize(points.len(), (0, 0));
+        self.pairs
+            .par_iter_mut()
+            .with_min_len(4096)
+            .zip(points.par_iter())
+            .enumerate()
+            .for_each(|(i, (pair, p))| *pair = (cell_key(cell_of(*p, inv)), i as u32));
+        if self.pairs.len() > 100_000 {
+            self.pairs.par_sort_unstable();
+        } else {
+            self.pairs.sort_unstable();
+        }
+        order.clear();
+        order.extend(self.pairs.iter().map(|&(_, i)| i));
+    }
+
+    /// Builds the cell table for points that are already sorted by cell key.
+    pub fn build_sorted(&mut self, points: &[Vec3]) {
+        let inv = self.inv_cell_size;
+        self.keys.clear();
+        self.keys.resize(points.len(), 0);
+        self.keys
+            .par_iter_mut()
+            .with_min_len(4096)
+            .zip(points.par_iter())
+            .for_each(|(k, p)| *k = cell_key(cell_of(*p, inv)));
+        debug_assert!(self.keys.windows(2).all(|w| w[0] <= w[1]));
+        self.cell_start.clear();
+        for (i, w) in self.keys.windows(2).enumerate() {
+            if w[0] != w[1] {
+                self.cell_start.push(i as u32 + 1);
+            }
+        }
+        if !self.keys.is_empty() {
+            self.cell_start.insert(0, 0);
+        }
+        self.cell_start.push(self.keys.len() as u32);
+        let cells = self.cell_start.len() - 1;
+        self.table.clear_for(cells);
+        for c in 0..cells {
+            let key = self.keys[self.cell_start[c] as usize];
+            self.table.insert(key, c as u32);
+        }
+    }
+
+    /// Sorts `points` in place by cell and builds the table (for point sets without other
+    /// attributes to carry along). Returns the permutation that was applied.
+    pub fn build(&mut self, points: &mut Vec<Vec3>) -> Vec<u32> {
+        let mut order = Vec::new();
+        self.sort_order(points, &mut order);
+        let sorted: Vec<Vec3> = order.iter().map(|&i| points[i as usize]).collect();
+        *points = sorted;
+        self.build_sorted(points);
+        order
+    }
+
+    /// Number of occupied cells.
+    pub fn cell_count(&self) -> usize {
+        self.cell_start.len().saturating_sub(1)
+    }
+
+    /// Number of points in the grid.
+    pub fn point_count(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// Cell key of sorted point `i`.
+    #[inline]
+    pub fn key_of(&self, i: usize) -> u64 {
+        self.keys[i]
+    }
+
+    /// Range of sorted point indices in the cell with this key (empty if none).
+    #[inline]
+    pub fn cell_range(&self, key: u64) -> Range<usize> {
+        match self.table.get(key) {
+            Some(c) => {
+                let c = c as usize;
+                self.cell_start[c] as usize..self.cell_start[c + 1] as usize
+            }
+            None => 0..0,
+        }
+    }
+
+    /// Writes the point ranges `(start, end)` of the occupied cells among the 27 around cell
+    /// `c` to `out` and returns how many there are.
+    #[inline]
+    pub fn neighborhood(&self, c: IVec3, out: &mut [(u32, u32); 27]) -> usize {
+        let mut n = 0;
+        if self.keys.is_empty() {
+            return 0;
+        }
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if let Some(cell) = self.table.get(cell_key(c + IVec3::new(dx, dy, dz))) {
+                        let cell = cell as usize;
+                        out[n] = (self.cell_start[cell], self.cell_start[cell + 1]);
+                        n += 1;
+                    }
+                }
+            }
+        }
+        n
+    }
+
+    /// Calls `f(j)` for every sorted point j within `radius` (≤ cell size) of `p`.
+    pub fn for_each_within(&self, points: &[Vec3], p: Vec3, radius: f32, mut f: impl FnMut(usize)) {
+        let mut ranges = [(0, 0); 27];
+        let n = self.neighborhood(cell_of(p, self.inv_cell_size), &mut ranges);
+        let r2 = radius * radius;
+        for &(a, b) in &ranges[..n] {
+            for j in a as usize..b as usize {
+                if (points[j] - p).length_squared() < r2 {
+                    f(j);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_keys_order_cells_and_are_unique() {
+        let mut seen = std::collections::HashSet::new();
+        for x in -3..3 {
+            for y in -3..3 {
+                for z in -3..3 {
+                    assert!(seen.insert(cell_key(IVec3::new(x, y, z))));
+                }
+            }
+        }
+        assert!(cell_key(IVec3::new(0, 0, 0)) < cell_key(IVec3::new(1, 1, 1)));
+        assert!(cell_key(IVec3::new(-1, 0, 0)) < cell_key(IVec3::new(0, 0, 0)));
+    }
+
+    #[test]
+    fn cells_hold_their_points() {
+        let mut pts = vec![
+            Vec3::new(0.05, 0.05, 0.05),
+            Vec3::new(0.25, 0.05, 0.05),
+            Vec3::new(0.06, 0.02, 0.01),
+            Vec3::new(-0.05, 0.0, 0.0),
+        ];
+        let mut grid = CellGrid::new(0.1);
+        grid.build(&mut pts);
+        assert_eq!(grid.cell_count(), 3);
+        let r = grid.cell_range(cell_key(IVec3::ZERO));
+        assert_eq!(r.len(), 2);
+        for i in r {
+            assert_eq!(cell_of(pts[i], 10.0), IVec3::ZERO);
+        }
+        assert!(grid.cell_range(cell_key(IVec3::new(5, 5, 5))).is_empty());
+    }
+}

@@ -1,0 +1,402 @@
+//! Neighbour lists, built once per step together with the densities.
+//!
+//! The lists are stored per *chunk* of [`CHUNK`] consecutive (cell-sorted) particles, each chunk
+//! a compressed row list of its own. Chunks are built in parallel without any prefix sum over
+//! the whole set, and each entry keeps the kernel gradient ∇W_ij, so the pressure solvers'
+//! iterations never evaluate the kernel again. Buffers are reused from step to step: once the
+//! particle count has settled the build allocates nothing.
+
+use crate::boundary::Boundaries;
+use crate::grid::{CellGrid, cell_of};
+use crate::kernel::Kernel;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Particles per chunk of the neighbour lists.
+pub const CHUNK: usize = 256;
+
+/// One neighbour: its index (fluid or boundary) and ∇W(x_i − x_j).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Neighbor {
+    /// Index of the neighbour in the fluid or boundary arrays.
+    pub index: u32,
+    /// Kernel gradient with respect to x_i.
+    pub grad: Vec3,
+}
+
+/// The neighbour lists of [`CHUNK`] consecutive particles.
+#[derive(Debug, Default, Clone)]
+pub struct NeighborChunk {
+    fluid_start: Vec<u32>,
+    fluid: Vec<Neighbor>,
+    boundary_start: Vec<u32>,
+    boundary: Vec<Neighbor>,
+}
+
+impl NeighborChunk {
+    /// Fluid neighbours of the chunk's `local`-th particle.
+    #[inline]
+    pub fn fluid(&self, local: usize) -> &[Neighbor] {
+        &self.fluid[self.fluid_start[local] as usize..self.fluid_start[local + 1] as usize]
+    }
+
+    /// Boundary neighbours of the chunk's `local`-th particle.
+    #[inline]
+    pub fn boundary(&self, local: usize) -> &[Neighbor] {
+        &self.boundary[self.boundary_start[local] as usize..self.boundary_start[local + 1] as usize]
+    }
+}
+
+/// Neighbour lists of all fluid particles.
+#[derive(Debug, Default, Clone)]
+pub struct NeighborLists {
+    chunks: Vec<NeighborChunk>,
+    active: usize,
+    particles: usize,
+}
+
+/// What the build computes per particle besides the lists.
+pub struct DensityFields<'a> {
+    /// Normalised density ρ/ρ0 (fluid and boundary contributions, self term included).
+    pub density: &'a mut [f32],
+    /// DFSPH factor α_i = 1 / (|Σ V∇W|² + Σ |V∇W|²); zero if requested off.
+    pub factor: &'a mut [f32],
+    /// Number of neighbours (fluid + boundary).
+    pub neighbor_count: &'a mut [u32],
+}
+
+impl NeighborLists {
+    /// Number of particles the lists were built for.
+    pub fn len(&self) -> usize {
+        self.particles
+    }
+
+    /// True if built for no particles.
+    pub fn is_empty(&self) -> bool {
+        self.particles == 0
+    }
+
+    /// Fluid neighbours of particle `i`.
+    pub fn fluid(&self, i: usize) -> &[Neighbor] {
+        self.chunks[i / CHUNK].fluid(i % CHUNK)
+    }
+
+    /// Boundary neighbours of particle `i`.
+    pub fn boundary(&self, i: usize) -> &[Neighbor] {
+        self.chunks[i / CHUNK].boundary(i % CHUNK)
+    }
+
+    /// Total number of fluid–fluid entries (each pair counted twice).
+    pub fn fluid_pairs(&self) -> usize {
+        self.chunks[..self.active]
+            .iter()
+            .map(|c| c.fluid.len())
+            .sum()
+    }
+
+    /// Builds the lists for cell-sorted `position` (with `grid` built over it) and boundary
+    /// particles `boundary`, and computes densities (fluid particle rest volume `volume`) and,
+    /// if `with_factor`, the DFSPH factors.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build<K: Kernel>(
+        &mut self,
+        kernel: &K,
+        position: &[Vec3],
+        grid: &CellGrid,
+        boundary: &Boundaries,
+        volume: f32,
+        with_factor: bool,
+        out: DensityFields<'_>,
+    ) {
+        let n = position.len();
+        self.particles = n;
+        self.active = n.div_ceil(CHUNK);
+        if self.chunks.len() < self.active {
+            self.chunks.resize_with(self.active, Default::default);
+        }
+        let h = kernel.support_radius();
+        let h2 = h * h;
+        let inv_cell = grid.inv_cell_size();
+        let w0 = kernel.w_zero();
+        let factor_eps = 1.0e-6 / h2;
+        let b_pos = &boundary.position;
+        let b_vol = &boundary.volume;
+        let b_grid = &boundary.grid;
+        let has_boundary = !b_pos.is_empty();
+        let DensityFields {
+            density,
+            factor,
+            neighbor_count,
+        } = out;
+        self.chunks[..self.active]
+            .par_iter_mut()
+            .zip(density.par_chunks_mut(CHUNK))
+            .zip(factor.par_chunks_mut(CHUNK))
+            .zip(neighbor_count.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ci, (((chunk, density), factor), count))| {
+                let first = ci * CHUNK;
+                chunk.fluid.clear();
+                chunk.fluid_start.clear();
+                chunk.boundary.clear();
+                chunk.boundary_start.clear();
+                chunk.fluid_start.push(0);
+                chunk.boundary_start.push(0);
+                let mut fluid_cells = [(0u32, 0u32); 27];
+                let mut boundary_cells = [(0u32, 0u32); 27];
+                let (mut nf, mut nb) = (0, 0);
+                let mut last_key = u64::MAX;
+                for local in 0..density.len() {
+                    let i = first + local;
+                    let xi = position[i];
+                    let key = grid.key_of(i);
+                    if key != last_key {
+                        last_key = key;
+                        let c = cell_of(xi, inv_cell);
+                        nf = grid.neighborhood(c, &mut fluid_cells);
+                        nb = if has_boundary {
+                            b_grid.neighborhood(c, &mut boundary_cells)
+                        } else {
+                            0
+                        };
+                    }
+                    let mut rho = w0 * volume;
+                    let mut grad_sum = Vec3::ZERO;
+                    let mut grad_sq = 0.0;
+                    let mut neighbors = 0u32;
+                    for &(a, b) in &fluid_cells[..nf] {
+                        for j in a as usize..b as usize {
+                            let x_ij = xi - position[j];
+                            let r2 = x_ij.length_squared();
+                            if r2 < h2 && j != i {
+                                let r = r2.sqrt();
+                                rho += volume * kernel.w(r);
+                                let grad = kernel.grad_w(x_ij, r);
+                                grad_sum += grad * volume;
+                                grad_sq += grad.length_squared();
+                                chunk.fluid.push(Neighbor {
+                                    index: j as u32,
+                                    grad,
+                                });
+                                neighbors += 1;
+                            }
+                        }
+                    }
+                    for &(a, b) in &boundary_cells[..nb] {
+                        for j in a as usize..b as usize {
+                            let x_ij = xi - b_pos[j];
+                            let r2 = x_ij.length_squared();
+                            if r2 < h2 {
+                                let r = r2.sqrt();
+                                let psi = b_vol[j];
+                                rho += psi * kernel.w(r);
+                                let grad = kernel.grad_w(x_ij, r);
+                                grad_sum += grad * psi;
+                                chunk.boundary.push(Neighbor {
+                                    index: j as u32,
+                                    grad,
+                                });
+                                neighbors += 1;
+                            }
+                        }
+                    }
+                    chunk.fluid_start.push(chunk.fluid.len() as u32);
+                    chunk.boundary_start.push(chunk.boundary.len() as u32);
+                    density[local] = rho;
+                    count[local] = neighbors;
+                    factor[local] = if with_factor {
+                        let denom = grad_sum.length_squared() + volume * volume * grad_sq;
+                        if denom > factor_eps { 1.0 / denom } else { 0.0 }
+                    } else {
+                        0.0
+                    };
+                }
+            });
+    }
+
+    /// Runs `f(i, fluid_neighbors, boundary_neighbors, &mut out[i])` for every particle in
+    /// parallel and returns the sum of what it returns.
+    pub fn par_update<T: Send>(
+        &self,
+        out: &mut [T],
+        f: impl Fn(usize, &[Neighbor], &[Neighbor], &mut T) -> f64 + Sync + Send,
+    ) -> f64 {
+        debug_assert_eq!(out.len(), self.particles);
+        self.chunks[..self.active]
+            .par_iter()
+            .zip(out.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(ci, (chunk, out))| {
+                let mut sum = 0.0;
+                for (local, o) in out.iter_mut().enumerate() {
+                    sum += f(
+                        ci * CHUNK + local,
+                        chunk.fluid(local),
+                        chunk.boundary(local),
+                        o,
+                    );
+                }
+                sum
+            })
+            .sum()
+    }
+
+    /// Like [`NeighborLists::par_update`] with two output arrays.
+    pub fn par_update2<A: Send, B: Send>(
+        &self,
+        out_a: &mut [A],
+        out_b: &mut [B],
+        f: impl Fn(usize, &[Neighbor], &[Neighbor], &mut A, &mut B) -> f64 + Sync + Send,
+    ) -> f64 {
+        debug_assert_eq!(out_a.len(), self.particles);
+        debug_assert_eq!(out_b.len(), self.particles);
+        self.chunks[..self.active]
+            .par_iter()
+            .zip(out_a.par_chunks_mut(CHUNK))
+            .zip(out_b.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(ci, ((chunk, a), b))| {
+                let mut sum = 0.0;
+                for (local, (a, b)) in a.iter_mut().zip(b.iter_mut()).enumerate() {
+                    sum += f(
+                        ci * CHUNK + local,
+                        chunk.fluid(local),
+                        chunk.boundary(local),
+                        a,
+                        b,
+                    );
+                }
+                sum
+            })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::{BoundaryMotion, BoundarySet, Pose};
+    use crate::kernel::CubicSpline;
+
+    /// Tiny deterministic generator (xorshift64*).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f32 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f32) / (1u64 << 24) as f32
+        }
+        fn vec(&mut self, scale: f32) -> Vec3 {
+            Vec3::new(self.next(), self.next(), self.next()) * scale
+        }
+    }
+
+    fn lists_for(
+        points: &mut Vec<Vec3>,
+        boundary_pts: Vec<Vec3>,
+        h: f32,
+    ) -> (NeighborLists, Boundaries, Vec<f32>) {
+        let k = CubicSpline::new(h);
+        let mut grid = CellGrid::new(h);
+        grid.build(points);
+        let mut b = Boundaries::default();
+        if !boundary_pts.is_empty() {
+            b.add(BoundarySet::new(
+                "b",
+                BoundaryMotion::Static,
+                boundary_pts,
+                Pose::default(),
+            ));
+        }
+        b.prepare(&k, 0);
+        let n = points.len();
+        let (mut d, mut f, mut c) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let mut lists = NeighborLists::default();
+        lists.build(
+            &k,
+            points,
+            &grid,
+            &b,
+            1e-3,
+            true,
+            DensityFields {
+                density: &mut d,
+                factor: &mut f,
+                neighbor_count: &mut c,
+            },
+        );
+        (lists, b, d)
+    }
+
+    #[test]
+    fn neighbours_equal_brute_force_on_random_clouds() {
+        let h = 0.1;
+        let mut rng = Rng(0x1234_5678_9abc_def1);
+        // a dense cloud, points exactly on cell borders, and far-out points (negative cells too)
+        let mut pts: Vec<Vec3> = (0..3000).map(|_| rng.vec(0.6) - Vec3::splat(0.1)).collect();
+        for i in 0..200 {
+            let c = (i % 10) as f32 * h;
+            pts.push(Vec3::new(c, (i / 10 % 5) as f32 * h, 0.3));
+            pts.push(Vec3::new(c + 1e-7, 0.2, (i / 50) as f32 * h - 1e-7));
+        }
+        pts.push(Vec3::new(5000.0, -3000.0, 12.0));
+        pts.push(Vec3::new(5000.05, -3000.0, 12.0));
+        pts.push(Vec3::new(-7.0, 1e4, -2.0));
+        let bpts: Vec<Vec3> = (0..800).map(|_| rng.vec(0.8) - Vec3::splat(0.2)).collect();
+        let (lists, b, _) = lists_for(&mut pts, bpts, h);
+        let mut total = 0;
+        for i in 0..pts.len() {
+            let mut got: Vec<u32> = lists.fluid(i).iter().map(|n| n.index).collect();
+            got.sort_unstable();
+            let want: Vec<u32> = (0..pts.len() as u32)
+                .filter(|&j| j as usize != i && (pts[i] - pts[j as usize]).length_squared() < h * h)
+                .collect();
+            assert_eq!(got, want, "fluid neighbours of {i} at {}", pts[i]);
+            let mut got_b: Vec<u32> = lists.boundary(i).iter().map(|n| n.index).collect();
+            got_b.sort_unstable();
+            let want_b: Vec<u32> = (0..b.position.len() as u32)
+                .filter(|&j| (pts[i] - b.position[j as usize]).length_squared() < h * h)
+                .collect();
+            assert_eq!(got_b, want_b, "boundary neighbours of {i}");
+            total += got.len();
+        }
+        assert!(
+            total > 10 * pts.len(),
+            "the cloud is dense enough to test something"
+        );
+        let far = pts.iter().position(|p| p.x == 5000.0).unwrap();
+        assert_eq!(lists.fluid(far).len(), 1);
+    }
+
+    #[test]
+    fn lattice_density_is_rest_density_inside() {
+        let d = 0.05;
+        let mut pts = crate::emitter::lattice(Vec3::ZERO, [12, 12, 12], d);
+        let k = CubicSpline::new(2.0 * d);
+        let mut grid = CellGrid::new(2.0 * d);
+        grid.build(&mut pts);
+        let n = pts.len();
+        let (mut rho, mut f, mut c) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let mut lists = NeighborLists::default();
+        lists.build(
+            &k,
+            &pts,
+            &grid,
+            &Boundaries::default(),
+            d * d * d,
+            true,
+            DensityFields {
+                density: &mut rho,
+                factor: &mut f,
+                neighbor_count: &mut c,
+            },
+        );
+        let centre = pts
+            .iter()
+            .position(|p| (*p - Vec3::splat(0.3)).length() < 1e-4)
+            .unwrap();
+        assert!((rho[centre] - 1.0).abs() < 0.01, "{}", rho[centre]);
+        assert!(f[centre] > 0.0);
+    }
+}

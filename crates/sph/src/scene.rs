@@ -1,0 +1,2 @@
+pub struct Scene;
+pub struct SceneError;

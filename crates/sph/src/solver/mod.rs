@@ -1,0 +1,191 @@
+//! Pressure solvers and the per-step data they share.
+//!
+//! A step is: neighbour search and densities → [`PressureSolver::divergence`] (DFSPH only) →
+//! non-pressure accelerations (gravity, viscosity) applied to the velocities →
+//! [`PressureSolver::pressure`] → position update. For the explicit solvers (Müller 2003,
+//! WCSPH) this ordering is exactly symplectic Euler, because their pressure accelerations
+//! depend on positions only.
+
+mod dfsph;
+mod muller2003;
+mod wcsph;
+
+pub use dfsph::Dfsph;
+pub use muller2003::Muller2003;
+pub use wcsph::Wcsph;
+
+use crate::boundary::Boundaries;
+use crate::kernel::Kernel;
+use crate::neighbors::NeighborLists;
+use crate::settings::SolverSettings;
+use crate::stats::StepStats;
+use glam::Vec3;
+
+/// Per-particle values derived during a step (not carried across steps).
+#[derive(Debug, Default, Clone)]
+pub struct Fields {
+    /// Normalised density ρ/ρ0.
+    pub density: Vec<f32>,
+    /// DFSPH factor α.
+    pub factor: Vec<f32>,
+    /// Neighbour count (fluid + boundary).
+    pub neighbor_count: Vec<u32>,
+    /// Pressure (Pa), for display and analysis.
+    pub pressure: Vec<f32>,
+    /// Accelerations.
+    pub acceleration: Vec<Vec3>,
+    /// Scratch values for the solvers.
+    pub scratch: Vec<f32>,
+    /// More scratch values for the solvers.
+    pub scratch2: Vec<f32>,
+}
+
+impl Fields {
+    /// Sizes every array for `n` particles (allocation-free once capacity suffices).
+    pub fn resize(&mut self, n: usize) {
+        self.density.resize(n, 1.0);
+        self.factor.resize(n, 0.0);
+        self.neighbor_count.resize(n, 0);
+        self.pressure.resize(n, 0.0);
+        self.acceleration.resize(n, Vec3::ZERO);
+        self.scratch.resize(n, 0.0);
+        self.scratch2.resize(n, 0.0);
+    }
+}
+
+/// Everything a solver sees during one step.
+pub struct StepContext<'a, K: Kernel> {
+    /// The kernel.
+    pub kernel: K,
+    /// Step size (s).
+    pub dt: f32,
+    /// Rest density ρ0.
+    pub rest_density: f32,
+    /// Rest volume of a fluid particle (m³).
+    pub volume: f32,
+    /// Positions (cell-sorted, matching the neighbour lists).
+    pub position: &'a [Vec3],
+    /// Velocities, updated in place.
+    pub velocity: &'a mut [Vec3],
+    /// Warm-start pressure variable of the density solve.
+    pub pressure_kappa: &'a mut [f32],
+    /// Warm-start pressure variable of the divergence solve.
+    pub divergence_kappa: &'a mut [f32],
+    /// Neighbour lists with kernel gradients.
+    pub neighbors: &'a NeighborLists,
+    /// Boundary particles.
+    pub boundary: &'a Boundaries,
+    /// Derived per-particle values.
+    pub fields: &'a mut Fields,
+    /// Statistics to fill in.
+    pub stats: &'a mut StepStats,
+}
+
+/// A pressure solver.
+pub trait PressureSolver {
+    /// Whether the neighbour build must compute the DFSPH factors.
+    fn needs_factor(&self) -> bool {
+        false
+    }
+    /// Makes the velocity field divergence-free (DFSPH); no-op for the others.
+    fn divergence<K: Kernel>(&mut self, _ctx: &mut StepContext<'_, K>) {}
+    /// Applies pressure to the velocities and writes the pressure field.
+    fn pressure<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>);
+    /// Speed of sound for the acoustic CFL condition (None for incompressible solvers).
+    fn sound_speed(&self, _rest_density: f32) -> Option<f32> {
+        None
+    }
+}
+
+/// The solver chosen at run time.
+#[derive(Debug, Clone)]
+pub enum Solver {
+    /// Müller 2003.
+    Muller2003(Muller2003),
+    /// WCSPH.
+    Wcsph(Wcsph),
+    /// DFSPH.
+    Dfsph(Dfsph),
+}
+
+impl Solver {
+    /// The solver for these settings.
+    pub fn from_settings(s: &SolverSettings) -> Self {
+        match *s {
+            SolverSettings::Muller2003 { gas_constant } => {
+                Solver::Muller2003(Muller2003 { gas_constant })
+            }
+            SolverSettings::Wcsph {
+                stiffness,
+                exponent,
+            } => Solver::Wcsph(Wcsph {
+                stiffness,
+                exponent,
+            }),
+            SolverSettings::Dfsph {
+                max_density_error_pct,
+                min_iterations,
+                max_iterations,
+                divergence_solve,
+                max_divergence_error_pct,
+                max_divergence_iterations,
+                warm_start,
+            } => Solver::Dfsph(Dfsph {
+                max_density_error: max_density_error_pct * 0.01,
+                min_iterations,
+                max_iterations,
+                divergence_solve,
+                max_divergence_error: max_divergence_error_pct * 0.01,
+                max_divergence_iterations,
+                warm_start,
+            }),
+        }
+    }
+}
+
+impl PressureSolver for Solver {
+    fn needs_factor(&self) -> bool {
+        matches!(self, Solver::Dfsph(_))
+    }
+    fn divergence<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>) {
+        if let Solver::Dfsph(s) = self {
+            s.divergence(ctx)
+        }
+    }
+    fn pressure<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>) {
+        match self {
+            Solver::Muller2003(s) => s.pressure(ctx),
+            Solver::Wcsph(s) => s.pressure(ctx),
+            Solver::Dfsph(s) => s.pressure(ctx),
+        }
+    }
+    fn sound_speed(&self, rest_density: f32) -> Option<f32> {
+        match self {
+            Solver::Muller2003(s) => s.sound_speed(rest_density),
+            Solver::Wcsph(s) => s.sound_speed(rest_density),
+            Solver::Dfsph(s) => s.sound_speed(rest_density),
+        }
+    }
+}
+
+/// Adds a pressure acceleration −Σ_j V (k_i + k_j) ∇W_ij − Σ_b Ψ_b k_i ∇W_ib to the
+/// velocities (times dt), for a pressure variable k = ρ0 p / ρ². Shared by WCSPH and DFSPH.
+pub(crate) fn apply_symmetric_pressure<K: Kernel>(ctx: &mut StepContext<'_, K>, kappa: &[f32]) {
+    let (dt, volume) = (ctx.dt, ctx.volume);
+    let b_vol = &ctx.boundary.volume;
+    ctx.neighbors
+        .par_update(ctx.velocity, |i, fluid, boundary, v| {
+            let ki = kappa[i];
+            let mut a = Vec3::ZERO;
+            for n in fluid {
+                a -= n.grad * (volume * (ki + kappa[n.index as usize]));
+            }
+            if ki != 0.0 {
+                for n in boundary {
+                    a -= n.grad * (b_vol[n.index as usize] * ki);
+                }
+            }
+            *v += a * dt;
+            0.0
+        });
+}

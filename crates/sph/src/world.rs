@@ -1,0 +1,506 @@
+//! The fluid world: particles, boundaries, colliders, emitters and the step that advances them.
+
+use crate::boundary::{Boundaries, BoundaryId, BoundarySet};
+use crate::collider::{Collider, resolve_particles};
+use crate::emitter::{EmitterState, FluidBlock, KillVolume, NozzleEmitter};
+use crate::grid::CellGrid;
+use crate::kernel::{CubicSpline, Kernel, KernelKind, MullerKernels, WendlandC2};
+use crate::neighbors::{DensityFields, NeighborLists};
+use crate::particles::Particles;
+use crate::settings::{SettingsError, SimulationSettings, TimeStepMode, check};
+use crate::solver::{Fields, PressureSolver, Solver, StepContext};
+use crate::stats::{FrameStats, StepStats};
+use crate::viscosity::non_pressure_accelerations;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// A fluid simulation with no window and no engine around it.
+///
+/// ```
+/// use sph::prelude::*;
+/// let mut world = FluidWorld::new(SimulationSettings::default()).unwrap();
+/// world.add_collider(Collider::tank(Vec3::ZERO, Vec3::splat(0.5), 0.1));
+/// world.fill_block(&FluidBlock { min: Vec3::ZERO, max: Vec3::splat(0.2), velocity: Vec3::ZERO });
+/// let frame = world.advance(1.0 / 60.0);
+/// assert!(frame.substeps >= 1);
+/// ```
+#[derive(Debug, Clone)]
+pub struct FluidWorld {
+    settings: SimulationSettings,
+    solver: Solver,
+    /// Fluid particles (cell-sorted after every step).
+    pub particles: Particles,
+    /// Boundary particle sets.
+    pub boundaries: Boundaries,
+    /// Analytic colliders.
+    pub colliders: Vec<Collider>,
+    /// Emitters and their running state.
+    pub emitters: Vec<EmitterState>,
+    /// Kill volumes.
+    pub kill_volumes: Vec<KillVolume>,
+    grid: CellGrid,
+    neighbors: NeighborLists,
+    fields: Fields,
+    order: Vec<u32>,
+    remove_mask: Vec<bool>,
+    time: f64,
+    steps: u64,
+    fixed_remainder: f64,
+    last: StepStats,
+    last_frame: FrameStats,
+}
+
+impl FluidWorld {
+    /// An empty world with these settings.
+    pub fn new(settings: SimulationSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self {
+            solver: Solver::from_settings(&settings.solver),
+            grid: CellGrid::new(settings.support_radius()),
+            settings,
+            particles: Particles::default(),
+            boundaries: Boundaries::default(),
+            colliders: Vec::new(),
+            emitters: Vec::new(),
+            kill_volumes: Vec::new(),
+            neighbors: NeighborLists::default(),
+            fields: Fields::default(),
+            order: Vec::new(),
+            remove_mask: Vec::new(),
+            time: 0.0,
+            steps: 0,
+            fixed_remainder: 0.0,
+            last: StepStats::default(),
+            last_frame: FrameStats::default(),
+        })
+    }
+
+    /// The settings in force.
+    pub fn settings(&self) -> &SimulationSettings {
+        &self.settings
+    }
+
+    /// Replaces the settings. Invalid settings are refused and the old ones stay. The particle
+    /// radius and support factor fix the particles' mass: changing them needs a fresh world
+    /// (unless there are no particles yet).
+    pub fn set_settings(&mut self, settings: SimulationSettings) -> Result<(), SettingsError> {
+        settings.validate()?;
+        if !self.particles.is_empty() {
+            check(
+                settings.particle_radius == self.settings.particle_radius,
+                "particle_radius",
+                "cannot change while particles exist: rebuild the scene to apply it",
+            )?;
+        }
+        if settings.support_radius() != self.settings.support_radius() {
+            self.grid.set_cell_size(settings.support_radius());
+        }
+        if settings.solver != self.settings.solver {
+            self.solver = Solver::from_settings(&settings.solver);
+        }
+        self.settings = settings;
+        Ok(())
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken so far.
+    pub fn step_count(&self) -> u64 {
+        self.steps
+    }
+
+    /// Statistics of the last substep.
+    pub fn last_stats(&self) -> &StepStats {
+        &self.last
+    }
+
+    /// Statistics of the last call of [`FluidWorld::advance`].
+    pub fn last_frame(&self) -> &FrameStats {
+        &self.last_frame
+    }
+
+    /// Number of fluid particles.
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+
+    /// True if there is no fluid.
+    pub fn is_empty(&self) -> bool {
+        self.particles.is_empty()
+    }
+
+    /// Positions of the fluid particles.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.particles.position
+    }
+
+    /// Velocities of the fluid particles.
+    pub fn velocities(&self) -> &[Vec3] {
+        &self.particles.velocity
+    }
+
+    /// Normalised densities ρ/ρ0 from the last step, one per particle (empty before the first step).
+    pub fn densities(&self) -> &[f32] {
+        let n = self.particles.len().min(self.fields.density.len());
+        &self.fields.density[..n]
+    }
+
+    /// Pressures (Pa) from the last step.
+    pub fn pressures(&self) -> &[f32] {
+        let n = self.particles.len().min(self.fields.pressure.len());
+        &self.fields.pressure[..n]
+    }
+
+    /// Room left in the particle budget.
+    pub fn budget_left(&self) -> usize {
+        self.settings
+            .max_particles
+            .saturating_sub(self.particles.len())
+    }
+
+    /// Adds one particle if the budget allows; returns its id.
+    pub fn add_particle(&mut self, position: Vec3, velocity: Vec3) -> Option<u32> {
+        if self.budget_left() == 0 {
+            return None;
+        }
+        Some(self.particles.push(position, velocity))
+    }
+
+    /// Adds particles until the budget is full; returns how many were added.
+    pub fn add_particles(&mut self, points: impl IntoIterator<Item = (Vec3, Vec3)>) -> usize {
+        let mut added = 0;
+        for (p, v) in points {
+            if self.add_particle(p, v).is_none() {
+                break;
+            }
+            added += 1;
+        }
+        added
+    }
+
+    /// Fills a block with fluid at rest density; returns how many particles were added.
+    pub fn fill_block(&mut self, block: &FluidBlock) -> usize {
+        let v = block.velocity;
+        let pts = block.lattice(self.settings.particle_radius);
+        self.add_particles(pts.into_iter().map(|p| (p, v)))
+    }
+
+    /// Removes every fluid particle.
+    pub fn clear_fluid(&mut self) {
+        self.particles.clear();
+    }
+
+    /// Adds a boundary particle set.
+    pub fn add_boundary(&mut self, set: BoundarySet) -> BoundaryId {
+        self.boundaries.add(set)
+    }
+
+    /// Adds an analytic collider; returns its index.
+    pub fn add_collider(&mut self, collider: Collider) -> usize {
+        self.colliders.push(collider);
+        self.colliders.len() - 1
+    }
+
+    /// Adds an emitter; returns its index.
+    pub fn add_emitter(&mut self, emitter: NozzleEmitter) -> usize {
+        self.emitters.push(EmitterState::new(emitter));
+        self.emitters.len() - 1
+    }
+
+    /// Fastest thing in the scene: fluid, emitters, kinematic boundaries, moving colliders (m/s).
+    pub fn max_speed(&self) -> f32 {
+        let fluid = self.last.max_speed;
+        let emit = self
+            .emitters
+            .iter()
+            .filter(|e| e.emitter.enabled)
+            .map(|e| e.emitter.speed)
+            .fold(0.0, f32::max);
+        let coll = self
+            .colliders
+            .iter()
+            .map(|c| c.linear_velocity.length())
+            .fold(0.0, f32::max);
+        fluid.max(emit).max(coll).max(self.boundaries.max_speed())
+    }
+
+    /// Largest step the CFL condition allows with Courant number `cfl` (advective, and
+    /// acoustic for the compressible solvers).
+    pub fn cfl_limit(&self, cfl: f32) -> f32 {
+        let v = self.max_speed() + self.settings.gravity.length() * 1.0e-3;
+        let mut dt = cfl * self.settings.spacing() / v.max(1.0e-6);
+        if let Some(c) = self.solver.sound_speed(self.settings.rest_density) {
+            dt = dt.min(cfl * self.settings.support_radius() / c.max(1.0e-6));
+        }
+        dt
+    }
+
+    /// Advances by `frame_time` seconds in substeps chosen by the time-step mode.
+    pub fn advance(&mut self, frame_time: f32) -> FrameStats {
+        let mut frame = FrameStats {
+            dt_min: f32::INFINITY,
+            ..Default::default()
+        };
+        if !(frame_time.is_finite() && frame_time > 0.0) {
+            self.last_frame = frame;
+            return frame;
+        }
+        let max_substeps = self.settings.max_substeps;
+        match self.settings.time_step {
+            TimeStepMode::Fixed { dt } => {
+                self.fixed_remainder += frame_time as f64;
+                while self.fixed_remainder >= dt as f64 * (1.0 - 1.0e-6) {
+                    if frame.substeps >= max_substeps {
+                        frame.dropped = self.fixed_remainder;
+                        self.fixed_remainder = 0.0;
+                        break;
+                    }
+                    // guard: never move a particle more than its diameter in one substep
+                    let limit = self.cfl_limit(1.0);
+                    let parts = if dt > limit {
+                        frame.fixed_step_splits += 1;
+                        (dt / limit).ceil().min(1000.0) as u32
+                    } else {
+                        1
+                    };
+                    for _ in 0..parts {
+                        let s = self.step(dt / parts as f32);
+                        record(&mut frame, &s);
+                    }
+                    self.fixed_remainder -= dt as f64;
+                }
+            }
+            TimeStepMode::Cfl {
+                cfl,
+                dt_min,
+                dt_max,
+            } => {
+                let mut remaining = frame_time as f64;
+                while remaining > 1.0e-9 {
+                    if frame.substeps >= max_substeps {
+                        frame.dropped = remaining;
+                        break;
+                    }
+                    let want = self.cfl_limit(cfl);
+                    if want < dt_min {
+                        frame.cfl_clamped += 1;
+                    }
+                    let dt = want.clamp(dt_min, dt_max) as f64;
+                    let n = (remaining / dt).ceil().max(1.0);
+                    let dt = (remaining / n) as f32;
+                    let s = self.step(dt);
+                    record(&mut frame, &s);
+                    remaining -= dt as f64;
+                }
+            }
+        }
+        if frame.substeps == 0 {
+            frame.dt_min = 0.0;
+        }
+        frame.last = self.last;
+        self.last_frame = frame;
+        frame
+    }
+
+    /// Takes one step of size `dt` (s). Non-finite or non-positive `dt` does nothing.
+    pub fn step(&mut self, dt: f32) -> StepStats {
+        if !(dt.is_finite() && dt > 0.0) {
+            return self.last;
+        }
+        let h = self.settings.support_radius();
+        match self.settings.kernel {
+            KernelKind::CubicSpline => self.step_with(CubicSpline::new(h), 0, dt),
+            KernelKind::WendlandC2 => self.step_with(WendlandC2::new(h), 1, dt),
+            KernelKind::Muller2003 => self.step_with(MullerKernels::new(h), 2, dt),
+        }
+    }
+
+    fn step_with<K: Kernel>(&mut self, kernel: K, kernel_tag: u32, dt: f32) -> StepStats {
+        let s = self.settings;
+        let mut stats = StepStats {
+            dt,
+            ..Default::default()
+        };
+        let t_start = Instant::now();
+
+        // moving parts, emitters, removal
+        self.boundaries.advance_kinematic(dt);
+        for c in &mut self.colliders {
+            if c.linear_velocity != Vec3::ZERO || c.angular_velocity != Vec3::ZERO {
+                c.advance(dt);
+            }
+        }
+        let spacing = s.spacing();
+        for e in &mut self.emitters {
+            let room = s.max_particles.saturating_sub(self.particles.len());
+            let particles = &mut self.particles;
+            stats.emitted += e.emit(dt, spacing, room, |p, v| {
+                particles.push(p, v);
+            });
+        }
+        self.remove_particles(&mut stats);
+        let t_emit = Instant::now();
+
+        // neighbour search and densities
+        let n = self.particles.len();
+        self.grid
+            .sort_order(&self.particles.position, &mut self.order);
+        self.particles.permute(&self.order);
+        self.grid.build_sorted(&self.particles.position);
+        self.boundaries.prepare(&kernel, kernel_tag);
+        self.fields.resize(n);
+        let volume = s.particle_volume();
+        self.neighbors.build(
+            &kernel,
+            &self.particles.position,
+            &self.grid,
+            &self.boundaries,
+            volume,
+            self.solver.needs_factor(),
+            DensityFields {
+                density: &mut self.fields.density,
+                factor: &mut self.fields.factor,
+                neighbor_count: &mut self.fields.neighbor_count,
+            },
+        );
+        if n > 0 {
+            let (sum, max) = self
+                .fields
+                .density
+                .par_iter()
+                .map(|&r| ((r - 1.0).max(0.0) as f64, r - 1.0))
+                .reduce(|| (0.0, f32::MIN), |a, b| (a.0 + b.0, a.1.max(b.1)));
+            stats.density_error_avg = (sum / n as f64) as f32;
+            stats.density_error_max = max;
+            stats.mean_neighbors = self.neighbors.fluid_pairs() as f32 / n as f32;
+        }
+        let t_neighbors = Instant::now();
+
+        let mut ctx = StepContext {
+            kernel,
+            dt,
+            rest_density: s.rest_density,
+            volume,
+            position: &self.particles.position,
+            velocity: &mut self.particles.velocity,
+            pressure_kappa: &mut self.particles.pressure_kappa,
+            divergence_kappa: &mut self.particles.divergence_kappa,
+            neighbors: &self.neighbors,
+            boundary: &self.boundaries,
+            fields: &mut self.fields,
+            stats: &mut stats,
+        };
+        self.solver.divergence(&mut ctx);
+        let t_divergence = Instant::now();
+
+        non_pressure_accelerations(
+            &kernel,
+            s.viscosity,
+            s.kinematic_viscosity,
+            s.gravity,
+            volume,
+            ctx.position,
+            ctx.velocity,
+            &ctx.fields.density,
+            ctx.neighbors,
+            &mut ctx.fields.acceleration,
+        );
+        ctx.velocity
+            .par_iter_mut()
+            .with_min_len(1024)
+            .zip(ctx.fields.acceleration.par_iter())
+            .for_each(|(v, a)| *v += *a * dt);
+        let t_non_pressure = Instant::now();
+
+        self.solver.pressure(&mut ctx);
+        let t_pressure = Instant::now();
+
+        // integrate and collide
+        self.particles
+            .position
+            .par_iter_mut()
+            .with_min_len(1024)
+            .zip(self.particles.velocity.par_iter())
+            .for_each(|(x, v)| *x += *v * dt);
+        if !self.colliders.is_empty() {
+            stats.collider_contacts = resolve_particles(
+                &self.colliders,
+                &mut self.particles.position,
+                &mut self.particles.velocity,
+                s.particle_radius,
+            );
+        }
+        let (max_v2, v2_sum) = self
+            .particles
+            .velocity
+            .par_iter()
+            .map(|v| {
+                let v2 = v.length_squared();
+                (v2, v2 as f64)
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1 + b.1));
+        let t_end = Instant::now();
+
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        stats.times.emit_ms = ms(t_start, t_emit);
+        stats.times.neighbors_ms = ms(t_emit, t_neighbors);
+        stats.times.divergence_ms = ms(t_neighbors, t_divergence);
+        stats.times.non_pressure_ms = ms(t_divergence, t_non_pressure);
+        stats.times.pressure_ms = ms(t_non_pressure, t_pressure);
+        stats.times.integrate_ms = ms(t_pressure, t_end);
+        stats.max_speed = max_v2.sqrt();
+        stats.kinetic_energy = 0.5 * s.particle_mass() as f64 * v2_sum;
+        stats.fluid_particles = n;
+        stats.boundary_particles = self.boundaries.position.len();
+        self.time += dt as f64;
+        self.steps += 1;
+        stats.time = self.time;
+        self.last = stats;
+        stats
+    }
+
+    /// Quarantines non-finite particles and removes those outside the domain or in kill volumes.
+    fn remove_particles(&mut self, stats: &mut StepStats) {
+        let domain = self.settings.domain;
+        let kill = &self.kill_volumes;
+        let p = &self.particles;
+        self.remove_mask.clear();
+        self.remove_mask.resize(p.len(), false);
+        let (non_finite, removed) = self
+            .remove_mask
+            .par_iter_mut()
+            .with_min_len(4096)
+            .zip(p.position.par_iter().zip(p.velocity.par_iter()))
+            .map(|(m, (x, v))| {
+                if !(x.is_finite() && v.is_finite()) {
+                    *m = true;
+                    (1usize, 0usize)
+                } else if !domain.contains(*x) || kill.iter().any(|k| k.region.contains(*x)) {
+                    *m = true;
+                    (0, 1)
+                } else {
+                    (0, 0)
+                }
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        if non_finite + removed > 0 {
+            let mask = &self.remove_mask;
+            self.particles.remove_where(|i| mask[i]);
+        }
+        stats.non_finite = non_finite;
+        stats.removed = removed;
+    }
+}
+
+fn record(frame: &mut FrameStats, s: &StepStats) {
+    frame.substeps += 1;
+    frame.simulated += s.dt as f64;
+    frame.dt_min = frame.dt_min.min(s.dt);
+    frame.dt_max = frame.dt_max.max(s.dt);
+    frame.pressure_iterations += s.pressure_iterations;
+    frame.times.accumulate(&s.times);
+}
