@@ -1,1 +1,68 @@
-//! Integration tests live in `tests/`.
+//! Shared helpers of the integration tests (the tests themselves are in `tests/`).
+
+use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
+use sph::emitter::lattice;
+use sph::prelude::*;
+
+/// A closed tank of boundary particles with inner walls at [0, size], and a block of fluid on
+/// the lattice of the walls, `counts` particles per axis, starting two spacings (4r) from the
+/// walls. With less, the Akinci boundary makes the wall-adjacent layer over-dense (6 % at one
+/// spacing, more in corners) and the first step throws the fluid off the walls; the peers'
+/// dam-break spec leaves the same gap.
+pub fn tank_with_block(settings: SimulationSettings, size: Vec3, counts: [u32; 3]) -> FluidWorld {
+    let first = Vec3::splat(2.0 * settings.spacing());
+    tank_with_block_at(settings, size, first, counts)
+}
+
+/// Like [`tank_with_block`], with the first fluid particle at `first`.
+pub fn tank_with_block_at(
+    settings: SimulationSettings,
+    size: Vec3,
+    first: Vec3,
+    counts: [u32; 3],
+) -> FluidWorld {
+    tank_with_walls(settings, size, first, counts, 1)
+}
+
+/// Like [`tank_with_block_at`], with walls `layers` particles thick.
+pub fn tank_with_walls(
+    settings: SimulationSettings,
+    size: Vec3,
+    first: Vec3,
+    counts: [u32; 3],
+    layers: u32,
+) -> FluidWorld {
+    let d = settings.spacing();
+    let mut world = FluidWorld::new(settings).expect("valid settings");
+    let walls = sph::sampling::box_container(Vec3::ZERO, size, d, layers).expect("tank sampling");
+    world.add_boundary(BoundarySet::new(
+        "tank",
+        BoundaryMotion::Static,
+        walls,
+        Pose::default(),
+    ));
+    let pts = lattice(first, counts, d);
+    world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
+    world
+}
+
+/// DFSPH with these tolerances (per cent).
+pub fn dfsph(density_pct: f32, divergence_pct: f32) -> SolverSettings {
+    SolverSettings::Dfsph {
+        max_density_error_pct: density_pct,
+        min_iterations: 2,
+        max_iterations: 200,
+        divergence_solve: true,
+        max_divergence_error_pct: divergence_pct,
+        max_divergence_iterations: 100,
+        warm_start: true,
+    }
+}
+
+/// A reference curve Z(T), linearly interpolated; None outside its range.
+pub fn interpolate(curve: &[(f64, f64)], t: f64) -> Option<f64> {
+    curve.windows(2).find_map(|w| {
+        let ((t0, z0), (t1, z1)) = (w[0], w[1]);
+        (t >= t0 && t <= t1).then(|| z0 + (z1 - z0) * (t - t0) / (t1 - t0))
+    })
+}

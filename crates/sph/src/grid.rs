@@ -265,9 +265,10 @@ impl CellGrid {
         let n = self.neighborhood(cell_of(p, self.inv_cell_size), &mut ranges);
         let r2 = radius * radius;
         for &(a, b) in &ranges[..n] {
-            for j in a as usize..b as usize {
-                if (points[j] - p).length_squared() < r2 {
-                    f(j);
+            let (a, b) = (a as usize, b as usize);
+            for (j, q) in points[a..b].iter().enumerate() {
+                if (*q - p).length_squared() < r2 {
+                    f(a + j);
                 }
             }
         }

@@ -15,6 +15,28 @@ use rayon::prelude::*;
 /// Particles per chunk of the neighbour lists.
 pub const CHUNK: usize = 256;
 
+/// Particles closer than this fraction of h count as coincident: their kernel gradient is
+/// replaced by one along a direction picked from the pair, so pressure can separate them.
+pub const COINCIDENT: f32 = 1.0e-3;
+
+/// The gradient used between two (nearly) coincident fluid particles i and j: the kernel
+/// gradient at distance `distance` along a direction picked from the pair, antisymmetric in
+/// (i, j). Without it the gradient vanishes, pressure cannot separate the particles and they
+/// stay stuck together at any density.
+#[inline]
+fn coincident_gradient<K: Kernel>(kernel: &K, i: usize, j: usize, distance: f32) -> Vec3 {
+    let (lo, hi, sign) = if i < j { (i, j, 1.0) } else { (j, i, -1.0) };
+    let mut x = (lo as u64) << 32 | hi as u64;
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    x ^= x >> 33;
+    let a = (x & 0xffff) as f32 / 65536.0 * std::f32::consts::TAU;
+    let z = ((x >> 16) & 0xffff) as f32 / 32768.0 - 1.0;
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    let dir = Vec3::new(s * a.cos(), s * a.sin(), z) * sign;
+    kernel.grad_w(dir * distance, distance)
+}
+
 /// One neighbour: its index (fluid or boundary) and ∇W(x_i − x_j).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Neighbor {
@@ -119,6 +141,8 @@ impl NeighborLists {
         let inv_cell = grid.inv_cell_size();
         let w0 = kernel.w_zero();
         let factor_eps = 1.0e-6 / h2;
+        let coincident = COINCIDENT * h;
+        let coincident2 = coincident * coincident;
         let b_pos = &boundary.position;
         let b_vol = &boundary.volume;
         let b_grid = &boundary.grid;
@@ -165,13 +189,19 @@ impl NeighborLists {
                     let mut grad_sq = 0.0;
                     let mut neighbors = 0u32;
                     for &(a, b) in &fluid_cells[..nf] {
-                        for j in a as usize..b as usize {
-                            let x_ij = xi - position[j];
+                        let a = a as usize;
+                        for (k, xj) in position[a..b as usize].iter().enumerate() {
+                            let j = a + k;
+                            let x_ij = xi - *xj;
                             let r2 = x_ij.length_squared();
                             if r2 < h2 && j != i {
                                 let r = r2.sqrt();
                                 rho += volume * kernel.w(r);
-                                let grad = kernel.grad_w(x_ij, r);
+                                let grad = if r2 > coincident2 {
+                                    kernel.grad_w(x_ij, r)
+                                } else {
+                                    coincident_gradient(kernel, i, j, coincident)
+                                };
                                 grad_sum += grad * volume;
                                 grad_sq += grad.length_squared();
                                 chunk.fluid.push(Neighbor {

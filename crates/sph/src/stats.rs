@@ -101,6 +101,10 @@ pub struct FrameStats {
     pub dt_min: f32,
     /// Largest substep (s).
     pub dt_max: f32,
+    /// Particles quarantined for non-finite values, over all substeps.
+    pub non_finite: usize,
+    /// Particles removed by kill volumes or the domain, over all substeps.
+    pub removed: usize,
     /// Sum of pressure iterations over the substeps.
     pub pressure_iterations: u32,
     /// Sum of phase times.

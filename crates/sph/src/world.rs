@@ -228,13 +228,13 @@ impl FluidWorld {
         fluid.max(emit).max(coll).max(self.boundaries.max_speed())
     }
 
-    /// Largest step the CFL condition allows with Courant number `cfl` (advective, and
-    /// acoustic for the compressible solvers).
+    /// Largest step the CFL condition allows with Courant number `cfl`: cfl · 2r / v_max, and
+    /// for the compressible solvers also cfl · 2r / c with c their speed of sound.
     pub fn cfl_limit(&self, cfl: f32) -> f32 {
         let v = self.max_speed() + self.settings.gravity.length() * 1.0e-3;
         let mut dt = cfl * self.settings.spacing() / v.max(1.0e-6);
         if let Some(c) = self.solver.sound_speed(self.settings.rest_density) {
-            dt = dt.min(cfl * self.settings.support_radius() / c.max(1.0e-6));
+            dt = dt.min(cfl * self.settings.spacing() / c.max(1.0e-6));
         }
         dt
     }
@@ -502,5 +502,7 @@ fn record(frame: &mut FrameStats, s: &StepStats) {
     frame.dt_min = frame.dt_min.min(s.dt);
     frame.dt_max = frame.dt_max.max(s.dt);
     frame.pressure_iterations += s.pressure_iterations;
+    frame.non_finite += s.non_finite;
+    frame.removed += s.removed;
     frame.times.accumulate(&s.times);
 }

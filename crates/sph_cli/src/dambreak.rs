@@ -1,6 +1,7 @@
 //! The engine-neutral dam-break spec of the peer benchmark (`scene.json`, "dambreak-13k"),
 //! and a runner that prints the same JSON keys as the peers' drivers.
 
+use crate::system::{busy_cpu_seconds, cpu_model, cpu_seconds, loadavg};
 use serde::Deserialize;
 use serde_json::{Value, json};
 use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
@@ -141,36 +142,6 @@ pub fn probe(positions: &[Vec3]) -> Value {
     json!({"front_x": (xs[idx] as f64 * 1000.0).round() / 1000.0, "centroid": c})
 }
 
-fn cpu_seconds() -> Option<f64> {
-    // utime + stime of this process, from /proc/self/stat (fields 14 and 15, in clock ticks)
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = s.rsplit_once(')')?.1;
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
-fn busy_cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/stat").ok()?;
-    let v: Vec<f64> = s
-        .lines()
-        .next()?
-        .split_whitespace()
-        .skip(1)
-        .filter_map(|x| x.parse().ok())
-        .collect();
-    Some((v.first()? + v.get(1)? + v.get(2)? + v.get(5)? + v.get(6)?) / 100.0)
-}
-
-fn loadavg() -> Option<f64> {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
-}
-
 /// Options of a dam-break run.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -279,7 +250,7 @@ pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
         "fluid_particles": world.len() + lost,
         "boundary_particles": world.boundaries.particle_count(),
         "particle_mass": world.settings().particle_mass(),
-        "dt": dt,
+        "dt": (dt as f64 * 1e9).round() / 1e9,
         "steps": nsteps,
         "sim_time_s": (nsteps as f64 * dt as f64 * 1e6).round() / 1e6,
         "timed_steps": timed.len(),
@@ -305,6 +276,7 @@ pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
         "escaped_particles": escaped + lost,
         "threads": rayon_threads(),
         "threading": "rayon",
+        "cpu": cpu_model(),
         "cpus": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0),
         "loadavg_start": load0,
         "loadavg_end": loadavg(),

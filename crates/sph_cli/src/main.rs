@@ -1,26 +1,195 @@
-//! `sph`: headless runner (temporary minimal CLI).
+//! `sph`: the headless runner of bevy_sph's core.
+//!
+//! ```text
+//! sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N]
+//! sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S]
+//! sph            (no arguments: the bundled dam break, DFSPH)
+//! ```
+//! `run` prints progress on stderr and one JSON line of statistics on stdout. `dambreak` reads
+//! the peer benchmark's engine-neutral spec (`scene.json`; a copy is bundled) and prints one
+//! JSON line with the peers' keys. The environment variables `METHOD`, `DT` and `T_END` are
+//! honoured as the peers' drivers do.
+
+use serde_json::json;
 use sph_cli::dambreak::{BUNDLED_SPEC, DamBreakSpec, RunOptions, run};
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let text = match args.get(1) {
-        Some(p) => std::fs::read_to_string(p).unwrap(),
+use sph_cli::scene_file::load_scene;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+const USAGE: &str = "usage:
+  sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N]
+  sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S] [--progress N]
+  sph          (the bundled dam break with DFSPH)";
+
+/// Command-line arguments after the subcommand: positional values and `--key value` pairs.
+struct Args {
+    positional: Vec<String>,
+    options: Vec<(String, String)>,
+}
+
+impl Args {
+    fn parse(raw: &[String]) -> Result<Self, String> {
+        let (mut positional, mut options) = (Vec::new(), Vec::new());
+        let mut it = raw.iter();
+        while let Some(a) = it.next() {
+            if let Some(key) = a.strip_prefix("--") {
+                let value = it
+                    .next()
+                    .ok_or_else(|| format!("option --{key} needs a value"))?;
+                options.push((key.to_string(), value.clone()));
+            } else {
+                positional.push(a.clone());
+            }
+        }
+        Ok(Self {
+            positional,
+            options,
+        })
+    }
+
+    fn get(&self, key: &str) -> Option<&str> {
+        self.options
+            .iter()
+            .rev()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn number<T: std::str::FromStr>(
+        &self,
+        key: &str,
+        env: Option<&str>,
+    ) -> Result<Option<T>, String> {
+        let text = self.get(key).map(str::to_string).or_else(|| {
+            env.and_then(|e| std::env::var(e).ok())
+                .filter(|s| !s.is_empty())
+        });
+        match text {
+            None => Ok(None),
+            Some(t) => t
+                .parse()
+                .map(Some)
+                .map_err(|_| format!("--{key}: `{t}` is not a valid number")),
+        }
+    }
+
+    fn check_known(&self, known: &[&str]) -> Result<(), String> {
+        for (k, _) in &self.options {
+            if !known.contains(&k.as_str()) {
+                return Err(format!("unknown option --{k}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn cmd_dambreak(args: &Args) -> Result<(), String> {
+    args.check_known(&["method", "dt", "t-end", "progress"])?;
+    let text = match args.positional.first() {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{p}: {e}"))?,
         None => BUNDLED_SPEC.to_string(),
     };
-    let spec = DamBreakSpec::from_json(&text).unwrap();
-    let method = std::env::var("METHOD").unwrap_or("DFSPH".into());
-    let t_end = std::env::var("T_END").ok().and_then(|s| s.parse().ok());
-    let r = run(
-        &spec,
-        &RunOptions {
-            method,
-            dt: None,
-            t_end,
-            progress_every: std::env::var("EVERY")
-                .ok()
-                .and_then(|s| s.parse().ok())
-                .unwrap_or(50),
-        },
-    )
-    .unwrap();
-    println!("{r}");
+    let spec = DamBreakSpec::from_json(&text)?;
+    let method = args
+        .get("method")
+        .map(str::to_string)
+        .or_else(|| std::env::var("METHOD").ok().filter(|s| !s.is_empty()))
+        .unwrap_or_else(|| "DFSPH".into());
+    let opts = RunOptions {
+        method,
+        dt: args.number("dt", Some("DT"))?,
+        t_end: args.number("t-end", Some("T_END"))?,
+        progress_every: args.number("progress", None)?.unwrap_or(100),
+    };
+    let result = run(&spec, &opts)?;
+    println!("{result}");
+    Ok(())
+}
+
+fn cmd_run(args: &Args) -> Result<(), String> {
+    args.check_known(&["time", "progress"])?;
+    let path = PathBuf::from(args.positional.first().ok_or("run: which scene file?")?);
+    let scene = load_scene(&path)?;
+    let mut world = scene
+        .build()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let duration: f32 = args.number("time", None)?.unwrap_or(scene.duration);
+    let progress: usize = args.number("progress", None)?.unwrap_or(10);
+    let frame = 1.0 / 60.0;
+    let frames = (duration / frame).ceil() as usize;
+    let t0 = Instant::now();
+    let (mut substeps, mut max_err, mut clamped, mut splits, mut non_finite) =
+        (0u64, 0f32, 0u64, 0u64, 0usize);
+    let mut times = sph::stats::PhaseTimes::default();
+    for f in 0..frames {
+        let fs = world.advance(frame);
+        substeps += fs.substeps as u64;
+        clamped += fs.cfl_clamped as u64;
+        splits += fs.fixed_step_splits as u64;
+        max_err = max_err.max(fs.last.density_error_max);
+        non_finite += fs.last.non_finite;
+        times.accumulate(&fs.times);
+        if progress > 0 && (f + 1) % (progress * 6) == 0 {
+            eprintln!(
+                "t={:.2}s particles {} substeps {} density err avg {:.3}% max {:.2}% vmax {:.2} m/s",
+                world.time(),
+                world.len(),
+                fs.substeps,
+                fs.last.density_error_avg * 100.0,
+                fs.last.density_error_max * 100.0,
+                fs.last.max_speed
+            );
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let last = world.last_stats();
+    println!(
+        "{}",
+        json!({
+            "scene": scene.name,
+            "solver": world.settings().solver.name(),
+            "sim_time_s": world.time(),
+            "wall_s": wall,
+            "wall_s_per_sim_s": wall / world.time().max(1e-9),
+            "steps": world.step_count(),
+            "substeps_per_frame": substeps as f64 / frames.max(1) as f64,
+            "ms_per_step": times.total_ms() / world.step_count().max(1) as f64,
+            "fluid_particles": world.len(),
+            "boundary_particles": world.boundaries.particle_count(),
+            "density_err_avg_pct": last.density_error_avg * 100.0,
+            "density_err_max_pct_frames": max_err * 100.0,
+            "max_speed": last.max_speed,
+            "kinetic_energy": last.kinetic_energy,
+            "cfl_clamped_steps": clamped,
+            "fixed_step_splits": splits,
+            "non_finite_quarantined": non_finite,
+            "threads": sph::rayon_threads(),
+        })
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let raw: Vec<String> = std::env::args().skip(1).collect();
+    let (cmd, rest) = match raw.split_first() {
+        Some((c, rest)) => (c.as_str(), rest),
+        None => ("dambreak", &raw[..]),
+    };
+    let result = Args::parse(rest).and_then(|args| match cmd {
+        "run" => cmd_run(&args),
+        "dambreak" => cmd_dambreak(&args),
+        "help" | "--help" | "-h" => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        other => Err(format!("unknown command `{other}`\n{USAGE}")),
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sph: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
