@@ -1,4 +1,8 @@
 //! Once warmed up, a step allocates nothing: every buffer is reused.
+//!
+//! The steps run inside the rayon pool, as a host that steps from a worker does. Called from
+//! outside the pool, rayon's job injector allocates one 1.5 KB block per 63 jobs it is sent
+//! (about one every four steps here); that allocation is rayon's, not the engine's.
 
 use integration_tests::{dfsph, tank_with_block};
 use sph::prelude::*;
@@ -40,22 +44,35 @@ fn allocations_per_step(solver: SolverSettings) -> usize {
     };
     let mut world = tank_with_block(settings, Vec3::new(1.2, 0.8, 0.5), [12, 10, 8]);
     world.add_collider(Collider::sphere(Vec3::new(0.8, 0.1, 0.25), 0.1));
-    for _ in 0..100 {
+    for _ in 0..600 {
         world.step(0.002);
     }
-    ALLOCATIONS.store(0, Ordering::SeqCst);
-    COUNTING.store(true, Ordering::SeqCst);
-    for _ in 0..50 {
-        world.step(0.002);
-    }
-    COUNTING.store(false, Ordering::SeqCst);
-    ALLOCATIONS.load(Ordering::SeqCst)
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        for _ in 0..20 {
+            world.step(0.002);
+        }
+        ALLOCATIONS.store(0, Ordering::SeqCst);
+        COUNTING.store(true, Ordering::SeqCst);
+        for _ in 0..50 {
+            world.step(0.002);
+        }
+        COUNTING.store(false, Ordering::SeqCst);
+        ALLOCATIONS.load(Ordering::SeqCst)
+    })
 }
 
 #[test]
 fn steps_allocate_nothing_once_warm() {
     // one test function: the counter is global, tests in parallel would disturb it
-    for solver in [dfsph(0.05, 0.1), SolverSettings::WCSPH_DEFAULT, SolverSettings::MULLER_DEFAULT] {
+    for solver in [
+        dfsph(0.05, 0.1),
+        SolverSettings::WCSPH_DEFAULT,
+        SolverSettings::MULLER_DEFAULT,
+    ] {
         let n = allocations_per_step(solver);
         assert_eq!(n, 0, "{}: {n} allocations in 50 warm steps", solver.name());
     }

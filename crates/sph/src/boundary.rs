@@ -30,7 +30,7 @@ pub enum BoundaryMotion {
 
 /// Rigid pose of a boundary set: world = rotation · local + translation.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct Pose {
     /// Translation (m).
     pub translation: Vec3,

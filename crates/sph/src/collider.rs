@@ -129,7 +129,7 @@ impl std::error::Error for ColliderError {}
 /// Every field has a default when deserialising, so a scene file only needs `shape` (the default
 /// shape, used by [`Default`], is a ground plane through the origin with normal +y).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct Collider {
     /// Shape in the local frame.
     pub shape: ColliderShape,
@@ -649,10 +649,19 @@ pub fn resolve_particles(
     }
     // Bounding boxes grown by r plus a little slack for rounding; None means "always test".
     let margin = r.abs() * 1.001 + 1e-6;
-    let bounds: Vec<Option<(Vec3, Vec3)>> = colliders
-        .iter()
-        .map(|c| c.aabb().map(|(lo, hi)| (lo - margin, hi + margin)))
-        .collect();
+    // on the stack for the usual handful of colliders, so a step allocates nothing
+    let grown = |c: &Collider| c.aabb().map(|(lo, hi)| (lo - margin, hi + margin));
+    let mut inline = [None; 16];
+    let heap: Vec<Option<(Vec3, Vec3)>>;
+    let bounds: &[Option<(Vec3, Vec3)>] = if colliders.len() <= inline.len() {
+        for (b, c) in inline.iter_mut().zip(colliders) {
+            *b = grown(c);
+        }
+        &inline[..colliders.len()]
+    } else {
+        heap = colliders.iter().map(grown).collect();
+        &heap
+    };
     let second_pass_tolerance = SECOND_PASS_TOLERANCE * r.abs();
 
     positions
@@ -669,7 +678,7 @@ pub fn resolve_particles(
                         second_pass_tolerance
                     };
                     let mut touched_this_pass = false;
-                    for (collider, bound) in colliders.iter().zip(&bounds) {
+                    for (collider, bound) in colliders.iter().zip(bounds) {
                         if let Some((lo, hi)) = bound
                             && !(position.cmpge(*lo).all() && position.cmple(*hi).all())
                         {

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// leaves the nozzle every time the previous one has moved 2r, so the stream enters at rest
 /// density. `rate` can thin it out (fewer discs); it never makes it denser.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct NozzleEmitter {
     /// Centre of the nozzle's opening (m).
     pub position: Vec3,
@@ -179,6 +179,7 @@ impl EmitterState {
 
 /// A box filled with fluid on a cubic lattice of spacing 2r.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FluidBlock {
     /// Lower corner of the region (m).
     pub min: Vec3,
@@ -232,6 +233,7 @@ pub fn lattice(first: Vec3, counts: [u32; 3], spacing: f32) -> Vec<Vec3> {
 
 /// A region that removes every fluid particle entering it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct KillVolume {
     /// The region.
     pub region: Aabb,

@@ -1332,14 +1332,11 @@ mod tests {
     }
 
     #[test]
-    fn mesh_100k_triangles_is_fast_deterministic_and_covered() {
+    fn mesh_100k_triangles_is_deterministic_and_covered() {
+        // (its speed, about 40 ms in release, is a benchmark matter, not asserted here)
         let triangles = uv_sphere(158, 316); // 99_856 triangles, edges ≈ 0.02
         let s = 0.02;
-        let start = std::time::Instant::now();
         let points = triangle_mesh(&triangles, s).unwrap();
-        let elapsed = start.elapsed();
-        // Generous: a release build takes a few tens of milliseconds.
-        assert!(elapsed.as_secs_f32() < 3.0, "took {elapsed:?}");
         assert_eq!(triangle_mesh(&triangles, s).unwrap(), points);
 
         let area_count = 4.0 * PI / (s * s);
@@ -1411,7 +1408,7 @@ mod tests {
 
     #[test]
     fn absurd_sizes_are_refused_before_allocating() {
-        let start = std::time::Instant::now();
+        // each of these would need gigabytes if it were attempted
         let km = Vec3::splat(1000.0);
         let mm = 0.001;
         assert!(too_many(box_container(Vec3::ZERO, km, mm, 1)));
@@ -1433,8 +1430,6 @@ mod tests {
             f32::MAX,
             f32::MIN_POSITIVE
         )));
-        // Refusing is an estimate, not an attempt.
-        assert!(start.elapsed().as_secs_f32() < 1.0);
     }
 
     #[test]

@@ -373,7 +373,11 @@ mod tests {
             max: Vec3::splat(1000.0),
             velocity: Vec3::ZERO,
         });
-        assert_eq!(field_of(&s), "fluid_blocks", "a billion particles are refused");
+        assert_eq!(
+            field_of(&s),
+            "fluid_blocks",
+            "a billion particles are refused"
+        );
         let mut s = Scene::default();
         s.fluid_blocks.push(FluidBlock {
             min: Vec3::ONE,

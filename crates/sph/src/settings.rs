@@ -231,6 +231,7 @@ impl TimeStepMode {
 
 /// An axis-aligned box.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Aabb {
     /// Lower corner.
     pub min: Vec3,
@@ -270,7 +271,7 @@ impl Aabb {
 
 /// Everything that defines the fluid and its numerics.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SimulationSettings {
     /// Particle radius r (m); the lattice spacing is 2r, the particle mass ρ0 (2r)³.
     pub particle_radius: f32,
