@@ -53,6 +53,7 @@ pub struct NeighborChunk {
     fluid: Vec<Neighbor>,
     boundary_start: Vec<u32>,
     boundary: Vec<Neighbor>,
+    candidates: Vec<u32>,
 }
 
 impl NeighborChunk {
@@ -187,49 +188,70 @@ impl NeighborLists {
                     let mut rho = w0 * volume;
                     let mut grad_sum = Vec3::ZERO;
                     let mut grad_sq = 0.0;
-                    let mut neighbors = 0u32;
+                    // Gather the candidates within h without branching on the distance
+                    // (a branch taken for about one candidate in seven mispredicts often),
+                    // then evaluate the kernel for those only.
+                    let total: usize = fluid_cells[..nf]
+                        .iter()
+                        .chain(&boundary_cells[..nb])
+                        .map(|&(a, b)| (b - a) as usize)
+                        .sum();
+                    if chunk.candidates.len() < total {
+                        chunk.candidates.resize(total, 0);
+                    }
+                    let buf = &mut chunk.candidates[..total];
+                    let mut m = 0;
                     for &(a, b) in &fluid_cells[..nf] {
                         let a = a as usize;
                         for (k, xj) in position[a..b as usize].iter().enumerate() {
                             let j = a + k;
-                            let x_ij = xi - *xj;
-                            let r2 = x_ij.length_squared();
-                            if r2 < h2 && j != i {
-                                let r = r2.sqrt();
-                                rho += volume * kernel.w(r);
-                                let grad = if r2 > coincident2 {
-                                    kernel.grad_w(x_ij, r)
-                                } else {
-                                    coincident_gradient(kernel, i, j, coincident)
-                                };
-                                grad_sum += grad * volume;
-                                grad_sq += grad.length_squared();
-                                chunk.fluid.push(Neighbor {
-                                    index: j as u32,
-                                    grad,
-                                });
-                                neighbors += 1;
-                            }
+                            let r2 = (xi - *xj).length_squared();
+                            buf[m] = j as u32;
+                            m += usize::from(r2 < h2) & usize::from(j != i);
                         }
                     }
+                    for &j in &buf[..m] {
+                        let j = j as usize;
+                        let x_ij = xi - position[j];
+                        let r2 = x_ij.length_squared();
+                        let r = r2.sqrt();
+                        rho += volume * kernel.w(r);
+                        let grad = if r2 > coincident2 {
+                            kernel.grad_w(x_ij, r)
+                        } else {
+                            coincident_gradient(kernel, i, j, coincident)
+                        };
+                        grad_sum += grad * volume;
+                        grad_sq += grad.length_squared();
+                        chunk.fluid.push(Neighbor {
+                            index: j as u32,
+                            grad,
+                        });
+                    }
+                    let mut neighbors = m as u32;
+                    let mut m = 0;
                     for &(a, b) in &boundary_cells[..nb] {
-                        for j in a as usize..b as usize {
-                            let x_ij = xi - b_pos[j];
-                            let r2 = x_ij.length_squared();
-                            if r2 < h2 {
-                                let r = r2.sqrt();
-                                let psi = b_vol[j];
-                                rho += psi * kernel.w(r);
-                                let grad = kernel.grad_w(x_ij, r);
-                                grad_sum += grad * psi;
-                                chunk.boundary.push(Neighbor {
-                                    index: j as u32,
-                                    grad,
-                                });
-                                neighbors += 1;
-                            }
+                        let a = a as usize;
+                        for (k, xb) in b_pos[a..b as usize].iter().enumerate() {
+                            let r2 = (xi - *xb).length_squared();
+                            buf[m] = (a + k) as u32;
+                            m += usize::from(r2 < h2);
                         }
                     }
+                    for &j in &buf[..m] {
+                        let j = j as usize;
+                        let x_ij = xi - b_pos[j];
+                        let r = x_ij.length();
+                        let psi = b_vol[j];
+                        rho += psi * kernel.w(r);
+                        let grad = kernel.grad_w(x_ij, r);
+                        grad_sum += grad * psi;
+                        chunk.boundary.push(Neighbor {
+                            index: j as u32,
+                            grad,
+                        });
+                    }
+                    neighbors += m as u32;
                     chunk.fluid_start.push(chunk.fluid.len() as u32);
                     chunk.boundary_start.push(chunk.boundary.len() as u32);
                     density[local] = rho;

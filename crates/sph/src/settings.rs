@@ -41,6 +41,10 @@ pub(crate) fn positive(value: f32, field: &str) -> Result<(), SettingsError> {
     )
 }
 
+fn yes() -> bool {
+    true
+}
+
 /// The pressure solver and its parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum SolverSettings {
@@ -49,6 +53,11 @@ pub enum SolverSettings {
     Muller2003 {
         /// Gas constant k (m²/s²): the speed of sound is √k.
         gas_constant: f32,
+        /// Keep negative pressures (ρ < ρ0), as the paper and the report do. They give the
+        /// fluid cohesion but pull particles into clumps, which jitter; `false` clamps them to
+        /// zero.
+        #[serde(default = "yes")]
+        negative_pressure: bool,
     },
     /// Weakly compressible SPH with the Tait equation p = B((ρ/ρ0)^γ − 1) (Becker & Teschner
     /// 2007); negative pressures are clamped to zero.
@@ -82,6 +91,7 @@ impl SolverSettings {
     /// The report's solver with a gas constant that keeps a 1 m deep pool within a few per cent.
     pub const MULLER_DEFAULT: SolverSettings = SolverSettings::Muller2003 {
         gas_constant: 1000.0,
+        negative_pressure: true,
     };
     /// WCSPH with the stiffness used by the peer benchmark.
     pub const WCSPH_DEFAULT: SolverSettings = SolverSettings::Wcsph {
@@ -111,7 +121,7 @@ impl SolverSettings {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), SettingsError> {
         match *self {
-            SolverSettings::Muller2003 { gas_constant } => {
+            SolverSettings::Muller2003 { gas_constant, .. } => {
                 positive(gas_constant, "solver.gas_constant")
             }
             SolverSettings::Wcsph {

@@ -112,9 +112,13 @@ impl Solver {
     /// The solver for these settings.
     pub fn from_settings(s: &SolverSettings) -> Self {
         match *s {
-            SolverSettings::Muller2003 { gas_constant } => {
-                Solver::Muller2003(Muller2003 { gas_constant })
-            }
+            SolverSettings::Muller2003 {
+                gas_constant,
+                negative_pressure,
+            } => Solver::Muller2003(Muller2003 {
+                gas_constant,
+                negative_pressure,
+            }),
             SolverSettings::Wcsph {
                 stiffness,
                 exponent,

@@ -2,9 +2,9 @@
 //! Interactive Applications" — eq. 7 p = k(ρ − ρ0) and eq. 8
 //! f_i = −Σ_j m_j (p_i + p_j)/(2ρ_j) ∇W(x_i − x_j), divided by ρ_i to give an acceleration.
 //!
-//! Negative pressures are kept, as in the paper (they give the fluid some cohesion). Against
-//! boundary particles the pressure is mirrored (p_b = p_i, ρ_b = ρ_i) and clamped at zero so
-//! that walls push but never pull.
+//! Negative pressures are kept by default, as in the paper (they give the fluid some cohesion,
+//! and clump it); they can be clamped to zero. Against boundary particles the pressure is
+//! mirrored (p_b = p_i, ρ_b = ρ_i) and clamped at zero so that walls push but never pull.
 
 use super::{PressureSolver, StepContext};
 use crate::kernel::Kernel;
@@ -15,14 +15,21 @@ use glam::Vec3;
 pub struct Muller2003 {
     /// Gas constant k (m²/s²).
     pub gas_constant: f32,
+    /// Keep negative pressures.
+    pub negative_pressure: bool,
 }
 
 impl PressureSolver for Muller2003 {
     fn pressure<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>) {
         let (k, rho0, dt, volume) = (self.gas_constant, ctx.rest_density, ctx.dt, ctx.volume);
+        let floor = if self.negative_pressure {
+            f32::MIN
+        } else {
+            0.0
+        };
         let fields = &mut *ctx.fields;
         for (p, &rho) in fields.pressure.iter_mut().zip(&fields.density) {
-            *p = k * rho0 * (rho - 1.0);
+            *p = (k * rho0 * (rho - 1.0)).max(floor);
         }
         let pressure = &fields.pressure;
         let density = &fields.density;
