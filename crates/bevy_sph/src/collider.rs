@@ -1,0 +1,567 @@
+//! Colliders: [`SphCollider`] on an entity turns its shape (or its mesh) into boundary
+//! particles or an analytic collider; [`SphColliderHierarchy`] on a glTF scene root does that
+//! for the meshes the scene spawns.
+
+use crate::fluid::FluidParticles;
+use bevy::gltf::GltfMeshName;
+use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
+use bevy::prelude::*;
+use bevy::world_serialization::{WorldAssetRoot, WorldInstanceReady};
+use sph::boundary::{BoundaryId, BoundaryMotion, BoundarySet, Pose};
+use sph::collider::{Collider, ColliderShape};
+use sph::sampling::{self, SamplingError};
+
+/// The geometry of a collider, in the entity's local frame (scaled by its transform).
+#[derive(Reflect, Debug, Clone, PartialEq)]
+pub enum SphColliderShape {
+    /// A solid box.
+    Cuboid {
+        /// Half extents (m).
+        half_extents: Vec3,
+    },
+    /// A closed container whose inner walls are at ±`half_extents`.
+    Tank {
+        /// Half extents of the inside (m).
+        half_extents: Vec3,
+        /// Wall thickness (m).
+        thickness: f32,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius (m).
+        radius: f32,
+    },
+    /// A capped cylinder along local y.
+    Cylinder {
+        /// Radius (m).
+        radius: f32,
+        /// Half height (m).
+        half_height: f32,
+    },
+    /// An open cup along local y, the origin at the centre of its inner floor.
+    Cup {
+        /// Inner radius (m).
+        inner_radius: f32,
+        /// Inner height, floor to rim (m).
+        inner_height: f32,
+        /// Wall and bottom thickness (m).
+        wall_thickness: f32,
+    },
+    /// A half-space below the plane through the origin with this normal (analytic only).
+    Plane {
+        /// Normal (local).
+        normal: Vec3,
+    },
+    /// The triangles of the entity's own [`Mesh3d`].
+    Mesh,
+}
+
+/// How the collider acts on the fluid.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColliderRepresentation {
+    /// Akinci 2012 boundary particles: they take part in the SPH sums (accurate, holds water).
+    #[default]
+    BoundaryParticles,
+    /// An analytic shape: particles that enter it are pushed out (cheap; the report's way).
+    Analytic,
+}
+
+/// Whether the collider moves.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColliderMotion {
+    /// Never moves (built once).
+    #[default]
+    Static,
+    /// Follows its transform; its velocity pushes the fluid.
+    Kinematic,
+}
+
+/// A collider for the fluid. Its transform places it; with [`ColliderMotion::Kinematic`] its
+/// boundary particles follow the transform every fixed step and carry its velocity.
+#[derive(Component, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Component)]
+#[require(Transform)]
+pub struct SphCollider {
+    /// Geometry.
+    pub shape: SphColliderShape,
+    /// Boundary particles or analytic.
+    pub representation: ColliderRepresentation,
+    /// Static or kinematic.
+    pub motion: ColliderMotion,
+}
+
+impl SphCollider {
+    fn new(shape: SphColliderShape) -> Self {
+        Self {
+            shape,
+            representation: ColliderRepresentation::BoundaryParticles,
+            motion: ColliderMotion::Static,
+        }
+    }
+
+    /// A solid box.
+    pub fn cuboid(half_extents: Vec3) -> Self {
+        Self::new(SphColliderShape::Cuboid { half_extents })
+    }
+
+    /// A closed tank with inner walls at ±`half_extents`.
+    pub fn tank(half_extents: Vec3, thickness: f32) -> Self {
+        Self::new(SphColliderShape::Tank {
+            half_extents,
+            thickness,
+        })
+    }
+
+    /// A sphere.
+    pub fn sphere(radius: f32) -> Self {
+        Self::new(SphColliderShape::Sphere { radius })
+    }
+
+    /// A capped cylinder along local y.
+    pub fn cylinder(radius: f32, half_height: f32) -> Self {
+        Self::new(SphColliderShape::Cylinder {
+            radius,
+            half_height,
+        })
+    }
+
+    /// An open cup along local y (origin at the inner floor's centre).
+    pub fn cup(inner_radius: f32, inner_height: f32, wall_thickness: f32) -> Self {
+        Self::new(SphColliderShape::Cup {
+            inner_radius,
+            inner_height,
+            wall_thickness,
+        })
+    }
+
+    /// A ground plane (analytic).
+    pub fn plane(normal: Vec3) -> Self {
+        Self::new(SphColliderShape::Plane { normal }).analytic()
+    }
+
+    /// The entity's own mesh.
+    pub fn from_mesh() -> Self {
+        Self::new(SphColliderShape::Mesh)
+    }
+
+    /// Make it follow its transform.
+    pub fn kinematic(mut self) -> Self {
+        self.motion = ColliderMotion::Kinematic;
+        self
+    }
+
+    /// Use the analytic representation.
+    pub fn analytic(mut self) -> Self {
+        self.representation = ColliderRepresentation::Analytic;
+        self
+    }
+}
+
+/// What the sync system knows of a collider (added by the plugin).
+#[derive(Component, Debug, Clone)]
+pub struct SphColliderBody {
+    /// The boundary set, for the particle representation.
+    pub boundary: Option<BoundaryId>,
+    /// Boundary particles in the set.
+    pub particles: usize,
+    built: Option<(SphCollider, Vec3, f32)>,
+    last_pose: Option<(Vec3, Quat)>,
+}
+
+/// Builds colliders for the meshes of a glTF scene once it has spawned.
+///
+/// Put it on the entity that holds the scene's [`WorldAssetRoot`]. When the scene instance is
+/// ready, every descendant with a [`Mesh3d`] whose node or mesh name is in `names` (all meshes
+/// if `names` is empty) gets an [`SphCollider::from_mesh`] with this representation and
+/// motion; then this component removes itself and an [`SphCollidersReady`] message is sent. If
+/// the glTF fails to load, an error is logged, [`SphColliderHierarchyFailed`] is sent, and the
+/// app goes on.
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component)]
+pub struct SphColliderHierarchy {
+    /// Node or mesh names to build colliders for; empty means every mesh.
+    pub names: Vec<String>,
+    /// Representation of the built colliders.
+    pub representation: ColliderRepresentation,
+    /// Motion of the built colliders.
+    pub motion: ColliderMotion,
+}
+
+impl SphColliderHierarchy {
+    /// Colliders for the meshes with these node or mesh names.
+    pub fn named(names: impl IntoIterator<Item = impl Into<String>>) -> Self {
+        Self {
+            names: names.into_iter().map(Into::into).collect(),
+            ..Default::default()
+        }
+    }
+}
+
+/// Sent when an [`SphColliderHierarchy`] has built its colliders.
+#[derive(Message, Debug, Clone, PartialEq, Eq)]
+pub struct SphCollidersReady {
+    /// The scene root.
+    pub root: Entity,
+    /// How many colliders were built.
+    pub colliders: usize,
+}
+
+/// Sent when the scene of an [`SphColliderHierarchy`] failed to load.
+#[derive(Message, Debug, Clone, PartialEq, Eq)]
+pub struct SphColliderHierarchyFailed {
+    /// The scene root.
+    pub root: Entity,
+    /// What went wrong.
+    pub error: String,
+}
+
+/// The names a mesh entity of a glTF scene can be matched by.
+type MeshNames = (
+    Option<&'static Name>,
+    Option<&'static GltfMeshName>,
+    Option<&'static ChildOf>,
+);
+
+/// The collider entities the sync system reads.
+type ColliderItem = (
+    Entity,
+    &'static SphCollider,
+    &'static GlobalTransform,
+    Option<&'static Name>,
+    Option<&'static Mesh3d>,
+    Option<&'static mut SphColliderBody>,
+);
+
+/// Observer: a scene instance is ready; build colliders for its meshes.
+pub(crate) fn build_hierarchy_colliders(
+    ready: On<WorldInstanceReady>,
+    roots: Query<&SphColliderHierarchy>,
+    children: Query<&Children>,
+    meshes: Query<MeshNames, With<Mesh3d>>,
+    names: Query<&Name>,
+    mut commands: Commands,
+    mut done: MessageWriter<SphCollidersReady>,
+) {
+    let root = ready.entity;
+    let Ok(spec) = roots.get(root) else {
+        return;
+    };
+    let mut built = 0;
+    for entity in children.iter_descendants(root) {
+        let Ok((name, mesh_name, parent)) = meshes.get(entity) else {
+            continue;
+        };
+        let node_name = parent.and_then(|p| names.get(p.parent()).ok());
+        let matches = spec.names.is_empty()
+            || spec.names.iter().any(|n| {
+                name.is_some_and(|x| x.as_str() == n)
+                    || mesh_name.is_some_and(|x| &x.0 == n)
+                    || node_name.is_some_and(|x| x.as_str() == n)
+            });
+        if matches {
+            let mut collider = SphCollider::from_mesh();
+            collider.representation = spec.representation;
+            collider.motion = spec.motion;
+            commands.entity(entity).insert(collider);
+            built += 1;
+        }
+    }
+    if built == 0 {
+        warn!(
+            "bevy_sph: SphColliderHierarchy on {root}: no mesh matched {:?}",
+            spec.names
+        );
+    }
+    commands.entity(root).remove::<SphColliderHierarchy>();
+    done.write(SphCollidersReady {
+        root,
+        colliders: built,
+    });
+}
+
+/// Reports scenes of collider hierarchies that failed to load, and stops waiting for them.
+pub(crate) fn watch_hierarchy_loads(
+    roots: Query<(Entity, &WorldAssetRoot), With<SphColliderHierarchy>>,
+    server: Option<Res<AssetServer>>,
+    mut commands: Commands,
+    mut failed: MessageWriter<SphColliderHierarchyFailed>,
+) {
+    let Some(server) = server else {
+        return;
+    };
+    for (entity, root) in &roots {
+        if let bevy::asset::LoadState::Failed(err) = server.load_state(&root.0) {
+            let error = format!("{err}");
+            error!("bevy_sph: the scene of collider hierarchy {entity} failed to load: {error}");
+            commands.entity(entity).remove::<SphColliderHierarchy>();
+            failed.write(SphColliderHierarchyFailed {
+                root: entity,
+                error,
+            });
+        }
+    }
+}
+
+/// World-space triangles of a triangle-list mesh with `scale` applied (local frame).
+pub fn mesh_triangles(mesh: &Mesh, scale: Vec3) -> Result<Vec<[Vec3; 3]>, String> {
+    if mesh.primitive_topology() != PrimitiveTopology::TriangleList {
+        return Err(format!(
+            "mesh topology {:?} is not a triangle list",
+            mesh.primitive_topology()
+        ));
+    }
+    let positions = match mesh.try_attribute_option(Mesh::ATTRIBUTE_POSITION) {
+        Ok(Some(VertexAttributeValues::Float32x3(p))) => p,
+        Ok(_) => return Err("mesh has no Float32x3 positions".into()),
+        Err(e) => return Err(format!("mesh data not available: {e}")),
+    };
+    let vertex = |i: usize| -> Result<Vec3, String> {
+        positions
+            .get(i)
+            .map(|p| Vec3::from(*p) * scale)
+            .ok_or_else(|| format!("index {i} beyond {} vertices", positions.len()))
+    };
+    let mut out = Vec::new();
+    match mesh.try_indices_option() {
+        Ok(Some(indices)) => {
+            let idx: Vec<usize> = match indices {
+                Indices::U16(v) => v.iter().map(|&i| i as usize).collect(),
+                Indices::U32(v) => v.iter().map(|&i| i as usize).collect(),
+            };
+            for t in idx.chunks_exact(3) {
+                out.push([vertex(t[0])?, vertex(t[1])?, vertex(t[2])?]);
+            }
+        }
+        Ok(None) => {
+            for t in 0..positions.len() / 3 {
+                out.push([vertex(3 * t)?, vertex(3 * t + 1)?, vertex(3 * t + 2)?]);
+            }
+        }
+        Err(e) => return Err(format!("mesh indices not available: {e}")),
+    }
+    Ok(out)
+}
+
+/// Boundary particles of a shape in its local frame, scaled.
+fn sample_shape(
+    shape: &SphColliderShape,
+    scale: Vec3,
+    spacing: f32,
+    mesh: Option<&Mesh>,
+) -> Result<Vec<Vec3>, String> {
+    let s = scale.abs();
+    let e = |e: SamplingError| e.to_string();
+    match *shape {
+        SphColliderShape::Cuboid { half_extents } => {
+            let h = half_extents * s;
+            sampling::box_surface(-h, h, spacing).map_err(e)
+        }
+        SphColliderShape::Tank {
+            half_extents,
+            thickness,
+        } => {
+            let h = half_extents * s;
+            let layers = (thickness / spacing).round().max(1.0) as u32;
+            sampling::box_container(-h, h, spacing, layers).map_err(e)
+        }
+        SphColliderShape::Sphere { radius } => {
+            sampling::sphere_surface(Vec3::ZERO, radius * s.max_element(), spacing).map_err(e)
+        }
+        SphColliderShape::Cylinder {
+            radius,
+            half_height,
+        } => sampling::cylinder_surface(
+            Vec3::ZERO,
+            radius * s.x.max(s.z),
+            2.0 * half_height * s.y,
+            spacing,
+        )
+        .map_err(e),
+        SphColliderShape::Cup {
+            inner_radius,
+            inner_height,
+            wall_thickness,
+        } => sampling::cup(
+            Vec3::ZERO,
+            inner_radius * s.x.max(s.z),
+            inner_height * s.y,
+            wall_thickness * s.x.max(s.z),
+            spacing,
+        )
+        .map_err(e),
+        SphColliderShape::Plane { .. } => {
+            Err("a plane is infinite: use the analytic representation".into())
+        }
+        SphColliderShape::Mesh => {
+            let mesh = mesh.ok_or("the entity has no loaded Mesh3d")?;
+            let tris = mesh_triangles(mesh, scale)?;
+            sampling::triangle_mesh(&tris, spacing).map_err(e)
+        }
+    }
+}
+
+/// The analytic collider for a shape at a pose.
+fn analytic(
+    shape: &SphColliderShape,
+    scale: Vec3,
+    translation: Vec3,
+    rotation: Quat,
+) -> Option<Collider> {
+    let s = scale.abs();
+    let shape = match *shape {
+        SphColliderShape::Cuboid { half_extents } => ColliderShape::Cuboid {
+            half_extents: half_extents * s,
+        },
+        SphColliderShape::Tank {
+            half_extents,
+            thickness,
+        } => {
+            let c = Collider::new(
+                ColliderShape::Cuboid {
+                    half_extents: half_extents * s,
+                },
+                translation,
+            )
+            .with_rotation(rotation)
+            .container(thickness);
+            return Some(c);
+        }
+        SphColliderShape::Sphere { radius } => ColliderShape::Sphere {
+            radius: radius * s.max_element(),
+        },
+        SphColliderShape::Cylinder {
+            radius,
+            half_height,
+        } => ColliderShape::Cylinder {
+            radius: radius * s.x.max(s.z),
+            half_height: half_height * s.y,
+        },
+        SphColliderShape::Cup {
+            inner_radius,
+            inner_height,
+            wall_thickness,
+        } => ColliderShape::Cup {
+            inner_radius: inner_radius * s.x.max(s.z),
+            inner_height: inner_height * s.y,
+            wall_thickness: wall_thickness * s.x.max(s.z),
+        },
+        SphColliderShape::Plane { normal } => ColliderShape::Plane { normal },
+        SphColliderShape::Mesh => return None,
+    };
+    Some(Collider::new(shape, translation).with_rotation(rotation))
+}
+
+/// Angular velocity that turns `from` into `to` in `dt`.
+fn angular_velocity(from: Quat, to: Quat, dt: f32) -> Vec3 {
+    let mut delta = to * from.inverse();
+    if delta.w < 0.0 {
+        delta = -delta;
+    }
+    delta.to_scaled_axis() / dt
+}
+
+/// Keeps the core's boundary sets and analytic colliders in step with the [`SphCollider`]
+/// entities.
+pub(crate) fn sync_colliders(
+    mut commands: Commands,
+    mut fluid: ResMut<FluidParticles>,
+    meshes: Option<Res<Assets<Mesh>>>,
+    time: Res<Time>,
+    mut colliders: Query<ColliderItem>,
+    mut removed: RemovedComponents<SphCollider>,
+    mut orphans: Query<&mut SphColliderBody, Without<SphCollider>>,
+) {
+    let dt = time.delta_secs();
+    let spacing = fluid.world().settings().spacing();
+    let world = fluid.world_mut();
+    for entity in removed.read() {
+        if let Ok(body) = orphans.get_mut(entity) {
+            if let Some(id) = body.boundary {
+                world.boundaries.remove(id);
+            }
+            commands.entity(entity).remove::<SphColliderBody>();
+        }
+    }
+    world.colliders.clear();
+    for (entity, collider, transform, name, mesh3d, body) in &mut colliders {
+        let (scale, rotation, translation) = transform.to_scale_rotation_translation();
+        let mut body = match body {
+            Some(b) => b,
+            None => {
+                commands.entity(entity).insert(SphColliderBody {
+                    boundary: None,
+                    particles: 0,
+                    built: None,
+                    last_pose: None,
+                });
+                continue;
+            }
+        };
+        let (last_t, last_r) = body.last_pose.unwrap_or((translation, rotation));
+        let (lin, ang) = if collider.motion == ColliderMotion::Kinematic && dt > 0.0 {
+            (
+                (translation - last_t) / dt,
+                angular_velocity(last_r, rotation, dt),
+            )
+        } else {
+            (Vec3::ZERO, Vec3::ZERO)
+        };
+        body.last_pose = Some((translation, rotation));
+        match collider.representation {
+            ColliderRepresentation::Analytic => {
+                if let Some(mut c) = analytic(&collider.shape, scale, translation, rotation) {
+                    c.linear_velocity = lin;
+                    c.angular_velocity = ang;
+                    world.colliders.push(c);
+                } else {
+                    warn_once!("bevy_sph: {entity}: a mesh collider needs boundary particles");
+                }
+            }
+            ColliderRepresentation::BoundaryParticles => {
+                let key = (collider.clone(), scale, spacing);
+                if body.built.as_ref() != Some(&key) {
+                    let mesh = mesh3d.and_then(|m| meshes.as_ref()?.get(&m.0));
+                    if collider.shape == SphColliderShape::Mesh && mesh.is_none() {
+                        continue; // wait for the mesh to load
+                    }
+                    match sample_shape(&collider.shape, scale, spacing, mesh) {
+                        Ok(points) => {
+                            if let Some(id) = body.boundary.take() {
+                                world.boundaries.remove(id);
+                            }
+                            let motion = match collider.motion {
+                                ColliderMotion::Static => BoundaryMotion::Static,
+                                ColliderMotion::Kinematic => BoundaryMotion::Kinematic,
+                            };
+                            let label = name.map_or_else(|| format!("{entity}"), |n| n.to_string());
+                            body.particles = points.len();
+                            let pose = Pose {
+                                translation,
+                                rotation,
+                            };
+                            body.boundary = Some(
+                                world.add_boundary(BoundarySet::new(label, motion, points, pose)),
+                            );
+                        }
+                        Err(e) => {
+                            error!("bevy_sph: collider {entity} cannot be built: {e}");
+                        }
+                    }
+                    body.built = Some(key);
+                }
+                if collider.motion == ColliderMotion::Kinematic
+                    && let Some(set) = body.boundary.and_then(|id| world.boundaries.get_mut(id))
+                {
+                    // start the fixed step at the last pose; the substeps carry the set to the
+                    // current one with this velocity
+                    set.pose = Pose {
+                        translation: last_t,
+                        rotation: last_r,
+                    };
+                    set.linear_velocity = lin;
+                    set.angular_velocity = ang;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,332 @@
+//! The plugin's settings as `Reflect` resources: [`SphSettings`], [`SphGravity`] and
+//! [`SphStepping`] (pause and single step).
+
+use bevy::prelude::*;
+use sph::kernel::KernelKind;
+use sph::settings::{
+    Aabb, SettingsError, SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel,
+};
+
+/// Which pressure solver runs.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SphSolver {
+    /// The report's solver (Müller, Charypar & Gross 2003): cheap, compressible.
+    Muller2003,
+    /// Weakly compressible SPH with the Tait equation.
+    Wcsph,
+    /// Divergence-free SPH: incompressible to a tolerance.
+    #[default]
+    Dfsph,
+}
+
+/// Which smoothing kernel is used.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SphKernel {
+    /// Cubic B-spline.
+    #[default]
+    CubicSpline,
+    /// Wendland C2.
+    WendlandC2,
+    /// poly6 / spiky / viscosity (Müller 2003).
+    Muller2003,
+}
+
+/// How viscosity is modelled.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SphViscosity {
+    /// None.
+    None,
+    /// The standard SPH form (SPlisHSPlasH's "Standard").
+    #[default]
+    Standard,
+    /// The report's Laplacian form (Müller 2003, eq. 9).
+    MullerLaplacian,
+}
+
+/// How the step size inside a fixed step is chosen.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq)]
+pub enum SphTimeStep {
+    /// Substeps of a fixed size (s).
+    Fixed {
+        /// Substep size (s).
+        dt: f32,
+    },
+    /// CFL-adaptive substeps that fill the fixed step.
+    Cfl {
+        /// Courant number.
+        cfl: f32,
+        /// Smallest substep (s).
+        dt_min: f32,
+        /// Largest substep (s).
+        dt_max: f32,
+    },
+}
+
+impl Default for SphTimeStep {
+    fn default() -> Self {
+        SphTimeStep::Cfl {
+            cfl: 0.4,
+            dt_min: 1.0e-5,
+            dt_max: 5.0e-3,
+        }
+    }
+}
+
+/// Everything that defines the fluid and its numerics, flat so an inspector can show it.
+///
+/// Changes are applied at the next fixed step; invalid values are refused (the previous ones
+/// stay in force) and the reason is kept in [`crate::FluidParticles::settings_error`]. The
+/// particle radius applies when the fluid is reset.
+#[derive(Resource, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Resource)]
+pub struct SphSettings {
+    /// Pressure solver.
+    pub solver: SphSolver,
+    /// Smoothing kernel.
+    pub kernel: SphKernel,
+    /// Particle radius r (m); spacing 2r. Applies on reset.
+    pub particle_radius: f32,
+    /// Support radius h / r.
+    pub support_factor: f32,
+    /// Rest density (kg/m³).
+    pub rest_density: f32,
+    /// Viscosity model.
+    pub viscosity: SphViscosity,
+    /// Kinematic viscosity ν (m²/s).
+    pub kinematic_viscosity: f32,
+    /// Müller 2003: gas constant k (m²/s²).
+    pub gas_constant: f32,
+    /// Müller 2003: keep negative pressures.
+    pub negative_pressure: bool,
+    /// WCSPH: stiffness B (Pa).
+    pub stiffness: f32,
+    /// WCSPH: exponent γ.
+    pub exponent: f32,
+    /// DFSPH: density tolerance (mean compression, %).
+    pub max_density_error_pct: f32,
+    /// DFSPH: fewest density iterations.
+    pub min_iterations: u32,
+    /// DFSPH: most density iterations.
+    pub max_iterations: u32,
+    /// DFSPH: run the divergence solve.
+    pub divergence_solve: bool,
+    /// DFSPH: divergence tolerance (%).
+    pub max_divergence_error_pct: f32,
+    /// DFSPH: most divergence iterations.
+    pub max_divergence_iterations: u32,
+    /// DFSPH: warm start.
+    pub warm_start: bool,
+    /// Substep control.
+    pub time_step: SphTimeStep,
+    /// Most fluid particles (emitters stop at it).
+    pub max_particles: usize,
+    /// Particles leaving this box are removed.
+    pub domain_min: Vec3,
+    /// Upper corner of the domain.
+    pub domain_max: Vec3,
+    /// Most substeps per fixed step.
+    pub max_substeps: u32,
+}
+
+impl Default for SphSettings {
+    fn default() -> Self {
+        Self::from_core(&SimulationSettings::default())
+    }
+}
+
+impl SphSettings {
+    /// The core settings these stand for, with gravity `gravity`.
+    pub fn to_core(&self, gravity: Vec3) -> SimulationSettings {
+        let solver = match self.solver {
+            SphSolver::Muller2003 => SolverSettings::Muller2003 {
+                gas_constant: self.gas_constant,
+                negative_pressure: self.negative_pressure,
+            },
+            SphSolver::Wcsph => SolverSettings::Wcsph {
+                stiffness: self.stiffness,
+                exponent: self.exponent,
+            },
+            SphSolver::Dfsph => SolverSettings::Dfsph {
+                max_density_error_pct: self.max_density_error_pct,
+                min_iterations: self.min_iterations,
+                max_iterations: self.max_iterations,
+                divergence_solve: self.divergence_solve,
+                max_divergence_error_pct: self.max_divergence_error_pct,
+                max_divergence_iterations: self.max_divergence_iterations,
+                warm_start: self.warm_start,
+            },
+        };
+        SimulationSettings {
+            particle_radius: self.particle_radius,
+            support_factor: self.support_factor,
+            rest_density: self.rest_density,
+            kinematic_viscosity: self.kinematic_viscosity,
+            viscosity: match self.viscosity {
+                SphViscosity::None => ViscosityModel::None,
+                SphViscosity::Standard => ViscosityModel::Standard,
+                SphViscosity::MullerLaplacian => ViscosityModel::MullerLaplacian,
+            },
+            gravity,
+            kernel: match self.kernel {
+                SphKernel::CubicSpline => KernelKind::CubicSpline,
+                SphKernel::WendlandC2 => KernelKind::WendlandC2,
+                SphKernel::Muller2003 => KernelKind::Muller2003,
+            },
+            solver,
+            time_step: match self.time_step {
+                SphTimeStep::Fixed { dt } => TimeStepMode::Fixed { dt },
+                SphTimeStep::Cfl {
+                    cfl,
+                    dt_min,
+                    dt_max,
+                } => TimeStepMode::Cfl {
+                    cfl,
+                    dt_min,
+                    dt_max,
+                },
+            },
+            max_particles: self.max_particles,
+            domain: Aabb::new(self.domain_min, self.domain_max),
+            max_substeps: self.max_substeps,
+        }
+    }
+
+    /// The plugin's view of core settings (gravity is kept separately in [`SphGravity`]).
+    pub fn from_core(s: &SimulationSettings) -> Self {
+        let (mut out, solver) = (
+            Self {
+                solver: SphSolver::Dfsph,
+                kernel: match s.kernel {
+                    KernelKind::CubicSpline => SphKernel::CubicSpline,
+                    KernelKind::WendlandC2 => SphKernel::WendlandC2,
+                    KernelKind::Muller2003 => SphKernel::Muller2003,
+                },
+                particle_radius: s.particle_radius,
+                support_factor: s.support_factor,
+                rest_density: s.rest_density,
+                viscosity: match s.viscosity {
+                    ViscosityModel::None => SphViscosity::None,
+                    ViscosityModel::Standard => SphViscosity::Standard,
+                    ViscosityModel::MullerLaplacian => SphViscosity::MullerLaplacian,
+                },
+                kinematic_viscosity: s.kinematic_viscosity,
+                gas_constant: 1000.0,
+                negative_pressure: true,
+                stiffness: 50_000.0,
+                exponent: 7.0,
+                max_density_error_pct: 0.01,
+                min_iterations: 2,
+                max_iterations: 100,
+                divergence_solve: true,
+                max_divergence_error_pct: 0.1,
+                max_divergence_iterations: 100,
+                warm_start: true,
+                time_step: match s.time_step {
+                    TimeStepMode::Fixed { dt } => SphTimeStep::Fixed { dt },
+                    TimeStepMode::Cfl {
+                        cfl,
+                        dt_min,
+                        dt_max,
+                    } => SphTimeStep::Cfl {
+                        cfl,
+                        dt_min,
+                        dt_max,
+                    },
+                },
+                max_particles: s.max_particles,
+                domain_min: s.domain.min,
+                domain_max: s.domain.max,
+                max_substeps: s.max_substeps,
+            },
+            s.solver,
+        );
+        match solver {
+            SolverSettings::Muller2003 {
+                gas_constant,
+                negative_pressure,
+            } => {
+                out.solver = SphSolver::Muller2003;
+                out.gas_constant = gas_constant;
+                out.negative_pressure = negative_pressure;
+            }
+            SolverSettings::Wcsph {
+                stiffness,
+                exponent,
+            } => {
+                out.solver = SphSolver::Wcsph;
+                out.stiffness = stiffness;
+                out.exponent = exponent;
+            }
+            SolverSettings::Dfsph {
+                max_density_error_pct,
+                min_iterations,
+                max_iterations,
+                divergence_solve,
+                max_divergence_error_pct,
+                max_divergence_iterations,
+                warm_start,
+            } => {
+                out.max_density_error_pct = max_density_error_pct;
+                out.min_iterations = min_iterations;
+                out.max_iterations = max_iterations;
+                out.divergence_solve = divergence_solve;
+                out.max_divergence_error_pct = max_divergence_error_pct;
+                out.max_divergence_iterations = max_divergence_iterations;
+                out.warm_start = warm_start;
+            }
+        }
+        out
+    }
+
+    /// Checks these settings (with the given gravity) without applying them.
+    pub fn validate(&self, gravity: Vec3) -> Result<(), SettingsError> {
+        self.to_core(gravity).validate()
+    }
+}
+
+/// Gravity acting on the fluid (m/s²).
+#[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq)]
+#[reflect(Resource)]
+pub struct SphGravity(pub Vec3);
+
+impl Default for SphGravity {
+    fn default() -> Self {
+        Self(Vec3::new(0.0, -9.81, 0.0))
+    }
+}
+
+/// Pause and single-step control of the simulation clock.
+#[derive(Resource, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Resource)]
+pub struct SphStepping {
+    /// True while the simulation is paused.
+    pub paused: bool,
+    /// Fixed steps still to take while paused (single stepping).
+    pub pending_steps: u32,
+    /// Fixed steps taken so far.
+    pub steps_taken: u64,
+}
+
+impl SphStepping {
+    /// Pauses or resumes.
+    pub fn toggle(&mut self) {
+        self.paused = !self.paused;
+    }
+
+    /// While paused, take exactly one more fixed step.
+    pub fn step_once(&mut self) {
+        self.pending_steps += 1;
+    }
+
+    /// Whether the next fixed step runs (and consumes a pending single step).
+    pub fn take_step(&mut self) -> bool {
+        if !self.paused {
+            return true;
+        }
+        if self.pending_steps > 0 {
+            self.pending_steps -= 1;
+            return true;
+        }
+        false
+    }
+}
