@@ -117,7 +117,7 @@ pub fn tube(
         for s in 0..sides {
             let (a, b2) = (i * ring + s, i * ring + s + 1);
             let (c, d) = (a + ring, b2 + ring);
-            m.indices.extend_from_slice(&[a, c, d, a, d, b2]);
+            m.indices.extend_from_slice(&[a, d, c, a, b2, d]);
         }
     }
     // end caps
@@ -127,9 +127,9 @@ pub fn tube(
         for s in 0..sides {
             let (a, b2) = (i * ring + s, i * ring + s + 1);
             if i == 0 {
-                m.indices.extend_from_slice(&[centre, b2, a]);
-            } else {
                 m.indices.extend_from_slice(&[centre, a, b2]);
+            } else {
+                m.indices.extend_from_slice(&[centre, b2, a]);
             }
         }
     }

@@ -7,7 +7,7 @@
 //!
 //! | plugin | what it does |
 //! | --- | --- |
-//! | [`SphPlugin`] | settings, the fluid resource, the systems in [`SphSystems`] (schedule injectable, default [`FixedUpdate`]), pause and single step |
+//! | [`SphPlugin`] | settings, the fluid resource, the systems in [`SphSystems`] (schedule injectable, default [`FixedUpdate`](bevy::app::FixedUpdate)), pause and single step |
 //! | [`SphDiagnosticsPlugin`] | particle count, step time, substeps, density error in Bevy's `DiagnosticsStore` |
 //! | `SphRenderPlugin` (feature `render`) | every particle in one instanced draw, coloured by speed, density or pressure |
 //!
