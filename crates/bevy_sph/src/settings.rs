@@ -193,69 +193,82 @@ impl SphSettings {
 
     /// The plugin's view of core settings (gravity is kept separately in [`SphGravity`]).
     pub fn from_core(s: &SimulationSettings) -> Self {
-        let (mut out, solver) = (
-            Self {
-                solver: SphSolver::Dfsph,
-                kernel: match s.kernel {
-                    KernelKind::CubicSpline => SphKernel::CubicSpline,
-                    KernelKind::WendlandC2 => SphKernel::WendlandC2,
-                    KernelKind::Muller2003 => SphKernel::Muller2003,
-                },
-                particle_radius: s.particle_radius,
-                support_factor: s.support_factor,
-                rest_density: s.rest_density,
-                viscosity: match s.viscosity {
-                    ViscosityModel::None => SphViscosity::None,
-                    ViscosityModel::Standard => SphViscosity::Standard,
-                    ViscosityModel::MullerLaplacian => SphViscosity::MullerLaplacian,
-                },
-                kinematic_viscosity: s.kinematic_viscosity,
-                gas_constant: 1000.0,
-                negative_pressure: true,
-                stiffness: 50_000.0,
-                exponent: 7.0,
-                max_density_error_pct: 0.01,
-                min_iterations: 2,
-                max_iterations: 100,
-                divergence_solve: true,
-                max_divergence_error_pct: 0.1,
-                max_divergence_iterations: 100,
-                warm_start: true,
-                time_step: match s.time_step {
-                    TimeStepMode::Fixed { dt } => SphTimeStep::Fixed { dt },
-                    TimeStepMode::Cfl {
-                        cfl,
-                        dt_min,
-                        dt_max,
-                    } => SphTimeStep::Cfl {
-                        cfl,
-                        dt_min,
-                        dt_max,
-                    },
-                },
-                max_particles: s.max_particles,
-                domain_min: s.domain.min,
-                domain_max: s.domain.max,
-                max_substeps: s.max_substeps,
+        // every solver's fields start at the core's defaults; the solver in force then
+        // overwrites its own (and sets the choice)
+        let mut out = Self {
+            solver: SphSolver::Dfsph,
+            kernel: match s.kernel {
+                KernelKind::CubicSpline => SphKernel::CubicSpline,
+                KernelKind::WendlandC2 => SphKernel::WendlandC2,
+                KernelKind::Muller2003 => SphKernel::Muller2003,
             },
+            particle_radius: s.particle_radius,
+            support_factor: s.support_factor,
+            rest_density: s.rest_density,
+            viscosity: match s.viscosity {
+                ViscosityModel::None => SphViscosity::None,
+                ViscosityModel::Standard => SphViscosity::Standard,
+                ViscosityModel::MullerLaplacian => SphViscosity::MullerLaplacian,
+            },
+            kinematic_viscosity: s.kinematic_viscosity,
+            // the solver fields are set by `absorb` below
+            gas_constant: 0.0,
+            negative_pressure: false,
+            stiffness: 0.0,
+            exponent: 0.0,
+            max_density_error_pct: 0.0,
+            min_iterations: 0,
+            max_iterations: 0,
+            divergence_solve: false,
+            max_divergence_error_pct: 0.0,
+            max_divergence_iterations: 0,
+            warm_start: false,
+            time_step: match s.time_step {
+                TimeStepMode::Fixed { dt } => SphTimeStep::Fixed { dt },
+                TimeStepMode::Cfl {
+                    cfl,
+                    dt_min,
+                    dt_max,
+                } => SphTimeStep::Cfl {
+                    cfl,
+                    dt_min,
+                    dt_max,
+                },
+            },
+            max_particles: s.max_particles,
+            domain_min: s.domain.min,
+            domain_max: s.domain.max,
+            max_substeps: s.max_substeps,
+        };
+        for solver in [
+            SolverSettings::MULLER_DEFAULT,
+            SolverSettings::WCSPH_DEFAULT,
+            SolverSettings::DFSPH_DEFAULT,
             s.solver,
-        );
+        ] {
+            out.absorb(solver);
+        }
+        out
+    }
+
+    /// Copies the parameters of one solver in and makes it the chosen one.
+    fn absorb(&mut self, solver: SolverSettings) {
         match solver {
             SolverSettings::Muller2003 {
                 gas_constant,
                 negative_pressure,
             } => {
-                out.solver = SphSolver::Muller2003;
-                out.gas_constant = gas_constant;
-                out.negative_pressure = negative_pressure;
+                self.solver = SphSolver::Muller2003;
+                self.gas_constant = gas_constant;
+                self.negative_pressure = negative_pressure;
             }
             SolverSettings::Wcsph {
                 stiffness,
                 exponent,
             } => {
-                out.solver = SphSolver::Wcsph;
-                out.stiffness = stiffness;
-                out.exponent = exponent;
+                self.solver = SphSolver::Wcsph;
+                self.stiffness = stiffness;
+                self.exponent = exponent;
             }
             SolverSettings::Dfsph {
                 max_density_error_pct,
@@ -266,16 +279,16 @@ impl SphSettings {
                 max_divergence_iterations,
                 warm_start,
             } => {
-                out.max_density_error_pct = max_density_error_pct;
-                out.min_iterations = min_iterations;
-                out.max_iterations = max_iterations;
-                out.divergence_solve = divergence_solve;
-                out.max_divergence_error_pct = max_divergence_error_pct;
-                out.max_divergence_iterations = max_divergence_iterations;
-                out.warm_start = warm_start;
+                self.solver = SphSolver::Dfsph;
+                self.max_density_error_pct = max_density_error_pct;
+                self.min_iterations = min_iterations;
+                self.max_iterations = max_iterations;
+                self.divergence_solve = divergence_solve;
+                self.max_divergence_error_pct = max_divergence_error_pct;
+                self.max_divergence_iterations = max_divergence_iterations;
+                self.warm_start = warm_start;
             }
         }
-        out
     }
 
     /// Checks these settings (with the given gravity) without applying them.
@@ -328,5 +341,33 @@ impl SphStepping {
             return true;
         }
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_round_trip_through_the_core() {
+        for solver in [
+            SolverSettings::MULLER_DEFAULT,
+            SolverSettings::WCSPH_DEFAULT,
+            SolverSettings::DFSPH_DEFAULT,
+        ] {
+            let core = SimulationSettings {
+                solver,
+                ..Default::default()
+            };
+            let plugin = SphSettings::from_core(&core);
+            assert_eq!(plugin.to_core(core.gravity), core);
+        }
+        // the fields of the solvers not in force hold the core's defaults
+        let s = SphSettings::default();
+        assert_eq!(s.solver, SphSolver::Dfsph);
+        assert_eq!(
+            (s.gas_constant, s.stiffness, s.exponent),
+            (1000.0, 50_000.0, 7.0)
+        );
     }
 }
