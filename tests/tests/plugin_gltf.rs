@@ -83,11 +83,18 @@ fn wait(app: &mut App, done: impl Fn(&App) -> bool) {
 }
 
 #[test]
-fn a_cup_collider_from_a_real_glb_holds_water() {
-    // WCSPH: DFSPH is not yet stable in this cup at this resolution (see the README's open
-    // problems): after the bottom layer lands, single particles are kicked out at 10+ m/s
+fn a_cup_collider_from_a_real_glb_holds_water_dfsph() {
+    cup_from_glb_holds_water(SphSolver::Dfsph);
+}
+
+#[test]
+fn a_cup_collider_from_a_real_glb_holds_water_wcsph() {
+    cup_from_glb_holds_water(SphSolver::Wcsph);
+}
+
+fn cup_from_glb_holds_water(solver: SphSolver) {
     let r = 0.004;
-    let mut app = app(r, SphSolver::Wcsph);
+    let mut app = app(r, solver);
     let root = spawn_scene(&mut app, "models/cup.glb");
     wait(&mut app, |a| !a.world().resource::<Seen>().ready.is_empty());
     let seen = app.world().resource::<Seen>();

@@ -1,7 +1,7 @@
 //! A small, deterministic glTF 2.0 binary (`.glb`) writer: named nodes, one triangle mesh
 //! each (positions, normals, indices) and a plain PBR material.
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use serde_json::{Value, json};
 
 /// An indexed triangle mesh with per-vertex normals.
@@ -50,19 +50,58 @@ impl TriMesh {
     }
 }
 
-/// A node of the scene: a name, a mesh, a material colour.
+/// A node of the scene: a name, an optional mesh with its material colour, and a placement.
+///
+/// A node without a mesh is a marker: a named frame (e.g. where an emitter goes).
 #[derive(Debug, Clone)]
 pub struct Node {
     /// Node (and mesh) name.
     pub name: String,
-    /// Geometry in the node's frame.
-    pub mesh: TriMesh,
-    /// Base colour, linear RGBA.
+    /// Geometry in the node's frame; `None` for a marker.
+    pub mesh: Option<TriMesh>,
+    /// Base colour, linear RGBA (unused by a marker).
     pub color: [f32; 4],
-    /// Metallic factor.
+    /// Metallic factor (unused by a marker).
     pub metallic: f32,
-    /// Roughness factor.
+    /// Roughness factor (unused by a marker).
     pub roughness: f32,
+    /// Translation of the node in the scene (written only when not zero).
+    pub translation: Vec3,
+    /// Rotation of the node in the scene (written only when not the identity).
+    pub rotation: Quat,
+}
+
+impl Node {
+    /// A node with a mesh and a dielectric material, at the origin.
+    pub fn with_mesh(name: &str, mesh: TriMesh, color: [f32; 4], roughness: f32) -> Self {
+        Node {
+            name: name.into(),
+            mesh: Some(mesh),
+            color,
+            metallic: 0.0,
+            roughness,
+            translation: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+        }
+    }
+
+    /// A node without a mesh, placed at `translation` and turned by `rotation`.
+    pub fn marker(name: &str, translation: Vec3, rotation: Quat) -> Self {
+        Node {
+            name: name.into(),
+            mesh: None,
+            color: [1.0; 4],
+            metallic: 0.0,
+            roughness: 1.0,
+            translation,
+            rotation,
+        }
+    }
+
+    /// Triangle count of the node's mesh (0 for a marker).
+    pub fn triangles(&self) -> usize {
+        self.mesh.as_ref().map_or(0, TriMesh::triangles)
+    }
 }
 
 fn pad(bytes: &mut Vec<u8>, with: u8) {
@@ -85,8 +124,20 @@ pub fn write_glb(nodes: &[Node]) -> Vec<u8> {
         );
         views.len() - 1
     };
-    for (i, node) in nodes.iter().enumerate() {
-        let m = &node.mesh;
+    for node in nodes {
+        let mut gltf_node = json!({"name": node.name});
+        if node.translation != Vec3::ZERO {
+            gltf_node["translation"] = json!(node.translation.to_array());
+        }
+        if node.rotation != Quat::IDENTITY {
+            gltf_node["rotation"] = json!(node.rotation.to_array());
+        }
+        let Some(m) = &node.mesh else {
+            gltf_nodes.push(gltf_node);
+            continue;
+        };
+        // meshes and materials are numbered by the nodes that have a mesh
+        let i = meshes.len();
         let pos: Vec<u8> = m
             .positions
             .iter()
@@ -116,7 +167,8 @@ pub fn write_glb(nodes: &[Node]) -> Vec<u8> {
             "pbrMetallicRoughness": {"baseColorFactor": node.color, "metallicFactor": node.metallic, "roughnessFactor": node.roughness}}));
         meshes.push(json!({"name": node.name, "primitives": [{"attributes": {"POSITION": a, "NORMAL": a + 1},
             "indices": a + 2, "material": i, "mode": 4}]}));
-        gltf_nodes.push(json!({"name": node.name, "mesh": i}));
+        gltf_node["mesh"] = json!(i);
+        gltf_nodes.push(gltf_node);
     }
     pad(&mut bin, 0);
     let doc: Value = json!({

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use assetgen::glb;
+
 fn main() {
     let dir = std::env::args()
         .nth(1)
@@ -18,7 +20,7 @@ fn main() {
             eprintln!("assetgen: cannot write {}: {e}", path.display());
             std::process::exit(1);
         }
-        let tris: usize = nodes.iter().map(|n| n.mesh.triangles()).sum();
+        let tris: usize = nodes.iter().map(glb::Node::triangles).sum();
         println!(
             "{}: {} nodes, {tris} triangles, {} bytes",
             path.display(),

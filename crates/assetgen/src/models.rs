@@ -19,13 +19,7 @@ pub mod cup_dims {
 }
 
 fn node(name: &str, mesh: TriMesh, color: [f32; 4], roughness: f32) -> Node {
-    Node {
-        name: name.into(),
-        mesh,
-        color,
-        metallic: 0.0,
-        roughness,
-    }
+    Node::with_mesh(name, mesh, color, roughness)
 }
 
 /// The cup: a hollow, open-top body of revolution with a handle. Its inner floor is at y = 0.

@@ -151,3 +151,62 @@ pub fn signed_volume(m: &TriMesh) -> f32 {
         })
         .sum()
 }
+
+/// Sweeps a profile along a curve: the generalisation of [`lathe`] to a bent axis.
+///
+/// Each profile point (r, t) becomes a ring of `sides` vertices (no seam: the ring wraps
+/// around) of radius r about `path(t)`, in the plane normal to `tangent(t)`. The rings' frame
+/// is carried along the curve by parallel transport from t = 0, so it twists as little as
+/// possible. As with `lathe`, the surface faces outward where the profile runs toward larger
+/// t on the outside; points with r = 0 close the surface. Repeating a profile point gives a
+/// sharp edge there (the rings are not smoothed across it).
+pub fn sweep(
+    path: impl Fn(f32) -> Vec3,
+    tangent: impl Fn(f32) -> Vec3,
+    profile: &[Vec2],
+    sides: u32,
+) -> TriMesh {
+    let start = tangent(0.0).normalize();
+    let n0 = start.any_orthonormal_vector();
+    // the frame (tangent, normal) at t, transported from t = 0 in fixed steps
+    let frame = |t: f32| {
+        const STEPS: u32 = 256;
+        let mut n = n0;
+        let mut tan = start;
+        for k in 1..=STEPS {
+            tan = tangent(t * k as f32 / STEPS as f32).normalize();
+            n = (n - tan * n.dot(tan)).normalize();
+        }
+        (tan, n)
+    };
+    let mut m = TriMesh::default();
+    for p in profile {
+        let (tan, n) = frame(p.y);
+        let b = tan.cross(n);
+        let c = path(p.y);
+        for s in 0..sides {
+            let a = s as f32 / sides as f32 * TAU;
+            m.positions.push(c + (n * a.cos() + b * a.sin()) * p.x);
+        }
+    }
+    for i in 0..profile.len() as u32 - 1 {
+        for s in 0..sides {
+            let (a, b) = (i * sides + s, i * sides + (s + 1) % sides);
+            let (c, d) = (a + sides, b + sides);
+            m.indices.extend_from_slice(&[a, b, d, a, d, c]);
+        }
+    }
+    let pos = &m.positions;
+    m.indices = m
+        .indices
+        .chunks_exact(3)
+        .filter(|t| {
+            let (a, b, c) = (pos[t[0] as usize], pos[t[1] as usize], pos[t[2] as usize]);
+            (b - a).cross(c - a).length_squared() > 1e-14
+        })
+        .flatten()
+        .copied()
+        .collect();
+    m.smooth_normals();
+    m
+}

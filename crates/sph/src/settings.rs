@@ -182,7 +182,8 @@ pub enum ViscosityModel {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum TimeStepMode {
     /// Every substep has this size (s). If a particle would move more than its diameter in a
-    /// step, the step is split, and the split is reported.
+    /// step, or the step is beyond the explicit-viscosity bound, the step is split, and the
+    /// split is reported.
     Fixed {
         /// Step size (s).
         dt: f32,

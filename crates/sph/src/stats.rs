@@ -97,6 +97,9 @@ pub struct FrameStats {
     pub cfl_clamped: u32,
     /// Fixed steps that were split because a particle would have moved more than its diameter.
     pub fixed_step_splits: u32,
+    /// Substeps made smaller than `dt_max` (CFL mode) or split (fixed mode) because of the
+    /// explicit-viscosity bound (see [`crate::world::StepLimits`]).
+    pub viscosity_limited: u32,
     /// Smallest and largest substep (s).
     pub dt_min: f32,
     /// Largest substep (s).

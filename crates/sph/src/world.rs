@@ -7,7 +7,7 @@ use crate::grid::CellGrid;
 use crate::kernel::{CubicSpline, Kernel, KernelKind, MullerKernels, WendlandC2};
 use crate::neighbors::{DensityFields, NeighborLists};
 use crate::particles::Particles;
-use crate::settings::{SettingsError, SimulationSettings, TimeStepMode, check};
+use crate::settings::{SettingsError, SimulationSettings, TimeStepMode, ViscosityModel, check};
 use crate::solver::{Fields, PressureSolver, Solver, StepContext};
 use crate::stats::{FrameStats, StepStats};
 use crate::viscosity::non_pressure_accelerations;
@@ -228,15 +228,33 @@ impl FluidWorld {
         fluid.max(emit).max(coll).max(self.boundaries.max_speed())
     }
 
-    /// Largest step the CFL condition allows with Courant number `cfl`: cfl · 2r / v_max, and
-    /// for the compressible solvers also cfl · 2r / c with c their speed of sound.
-    pub fn cfl_limit(&self, cfl: f32) -> f32 {
+    /// The step-size bounds of the current state with Courant number `cfl` (see
+    /// [`StepLimits`]).
+    pub fn step_limits(&self, cfl: f32) -> StepLimits {
+        let d = self.settings.spacing();
         let v = self.max_speed() + self.settings.gravity.length() * 1.0e-3;
-        let mut dt = cfl * self.settings.spacing() / v.max(1.0e-6);
-        if let Some(c) = self.solver.sound_speed(self.settings.rest_density) {
-            dt = dt.min(cfl * self.settings.spacing() / c.max(1.0e-6));
+        let advective = cfl * d / v.max(1.0e-6);
+        let acoustic = self
+            .solver
+            .sound_speed(self.settings.rest_density)
+            .map_or(f32::INFINITY, |c| cfl * d / c.max(1.0e-6));
+        let nu = self.settings.kinematic_viscosity;
+        let viscous = if nu > 0.0 && self.settings.viscosity != ViscosityModel::None {
+            VISCOUS_NUMBER * d * d / nu
+        } else {
+            f32::INFINITY
+        };
+        StepLimits {
+            advective,
+            acoustic,
+            viscous,
         }
-        dt
+    }
+
+    /// Largest step the stability bounds allow with Courant number `cfl`: the smallest of
+    /// [`StepLimits`].
+    pub fn cfl_limit(&self, cfl: f32) -> f32 {
+        self.step_limits(cfl).min()
     }
 
     /// Advances by `frame_time` seconds in substeps chosen by the time-step mode.
@@ -259,10 +277,15 @@ impl FluidWorld {
                         self.fixed_remainder = 0.0;
                         break;
                     }
-                    // guard: never move a particle more than its diameter in one substep
-                    let limit = self.cfl_limit(1.0);
+                    // guard: never move a particle more than its diameter in one substep,
+                    // nor take a step the explicit viscosity cannot stand
+                    let limits = self.step_limits(1.0);
+                    let limit = limits.min();
                     let parts = if dt > limit {
                         frame.fixed_step_splits += 1;
+                        if limits.viscous <= limit {
+                            frame.viscosity_limited += 1;
+                        }
                         (dt / limit).ceil().min(1000.0) as u32
                     } else {
                         1
@@ -285,9 +308,13 @@ impl FluidWorld {
                         frame.dropped = remaining;
                         break;
                     }
-                    let want = self.cfl_limit(cfl);
+                    let limits = self.step_limits(cfl);
+                    let want = limits.min();
                     if want < dt_min {
                         frame.cfl_clamped += 1;
+                    }
+                    if limits.viscous <= want && want < dt_max {
+                        frame.viscosity_limited += 1;
                     }
                     let dt = want.clamp(dt_min, dt_max) as f64;
                     let n = (remaining / dt).ceil().max(1.0);
@@ -493,6 +520,29 @@ impl FluidWorld {
         }
         stats.non_finite = non_finite;
         stats.removed = removed;
+    }
+}
+
+/// Largest stable viscous step in units of (2r)²/ν. Measured with DFSPH, the cubic kernel and
+/// the standard viscosity: a resting block in a tank at r = 4 mm, ν = 0.01 m²/s stays at rest
+/// at ν dt/(2r)² = 0.125 and blows up within 100 steps at 0.156; this keeps a margin.
+pub const VISCOUS_NUMBER: f32 = 0.1;
+
+/// The step-size bounds of a state (s): the smallest one limits the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepLimits {
+    /// cfl · 2r / v_max: no particle moves more than `cfl` diameters.
+    pub advective: f32,
+    /// cfl · 2r / c for the compressible solvers (speed of sound c), else infinite.
+    pub acoustic: f32,
+    /// [`VISCOUS_NUMBER`] · (2r)² / ν for explicit viscosity, else infinite.
+    pub viscous: f32,
+}
+
+impl StepLimits {
+    /// The binding bound.
+    pub fn min(&self) -> f32 {
+        self.advective.min(self.acoustic).min(self.viscous)
     }
 }
 
