@@ -2,8 +2,10 @@
 //!
 //! Add [`SphPlugins`], put components on entities, and water behaves. The simulation is the
 //! [`core`] crate (`sph`), a Bevy-free SPH engine; this crate is a thin adapter around it:
-//! sync colliders and emitters in, step in the fixed timestep, write statistics and render data
-//! back. Particles live in the [`FluidParticles`] resource and are never entities.
+//! sync colliders and emitters in, step in the fixed timestep, write statistics and render
+//! data back. Particles live in the [`FluidParticles`] resource and are never entities.
+//! Units are SI (m, s, kg/m³); shapes are given in the entity's local frame, scaled by its
+//! transform.
 //!
 //! | plugin | what it does |
 //! | --- | --- |
@@ -27,6 +29,8 @@
 //!
 //! fn main() {
 //!     App::new()
+//!         // 8 mm particles: the cup below is ten particles across
+//!         .insert_resource(SphSettings { particle_radius: 0.008, ..default() })
 //!         .add_plugins((DefaultPlugins, SphPlugins))
 //!         .add_systems(Startup, setup)
 //!         .run();
@@ -34,12 +38,275 @@
 //!
 //! fn setup(mut commands: Commands) {
 //!     // a cup of boundary particles, and a nozzle above it pointing down
-//!     commands.spawn((SphCollider::cup(0.08, 0.12, 0.02), Transform::default()));
+//!     commands.spawn((SphCollider::cup(0.08, 0.12, 0.016), Transform::default()));
 //!     commands.spawn((
 //!         FluidEmitter { speed: 1.0, radius: 0.02, ..default() },
 //!         Transform::from_xyz(0.0, 0.3, 0.0).looking_to(Vec3::NEG_Y, Vec3::X),
 //!     ));
+//!     commands.spawn((
+//!         Camera3d::default(),
+//!         Transform::from_xyz(0.4, 0.4, 0.5).looking_at(Vec3::new(0.0, 0.1, 0.0), Vec3::Y),
+//!     ));
 //! }
+//! ```
+//!
+//! ## Colliders
+//!
+//! An [`SphCollider`] is a shape and two choices. [`ColliderRepresentation::BoundaryParticles`]
+//! (the default) samples the surface into boundary particles (Akinci 2012) that take part in
+//! the SPH sums: it holds water, and it is the only choice for a mesh.
+//! [`ColliderRepresentation::Analytic`] ([`SphCollider::analytic`]) pushes out the particles
+//! that enter the shape: cheaper and leakier, and the only choice for [`SphCollider::plane`].
+//! [`SphCollider::from_mesh`] samples the triangles of the entity's own
+//! [`Mesh3d`](bevy::prelude::Mesh3d) once the mesh has loaded. The boundary is resampled when
+//! the shape, the entity's scale or the particle radius changes; moving it is cheap. The
+//! plugin adds an [`SphColliderBody`] with the boundary's particle count.
+//!
+//! [`ColliderMotion::Static`] (the default) never moves; [`ColliderMotion::Kinematic`]
+//! ([`SphCollider::kinematic`]) follows its transform: move it like any entity. Its linear and
+//! angular velocity are the change of its `GlobalTransform` since the last fixed step divided
+//! by the step (Bevy propagates transforms in `PostUpdate`, so a move reaches the fluid at the
+//! next fixed step); its boundary particles travel from the old pose to the new one over the
+//! substeps and push the fluid with that velocity.
+//!
+//! ```
+//! use bevy::prelude::*;
+//! use bevy_sph::prelude::*;
+//!
+//! #[derive(Component)]
+//! struct Sway;
+//!
+//! fn spawn(mut commands: Commands, mut meshes: ResMut<Assets<Mesh>>) {
+//!     let cup = SphCollider::cup(0.08, 0.12, 0.016).kinematic();
+//!     commands.spawn((Sway, cup, Transform::default()));
+//!     let ball = SphCollider::sphere(0.05).analytic();
+//!     commands.spawn((ball, Transform::from_xyz(0.3, 0.1, 0.0)));
+//!     let ring = Mesh3d(meshes.add(Torus::new(0.04, 0.08)));
+//!     commands.spawn((ring, SphCollider::from_mesh(), Transform::from_xyz(-0.3, 0.1, 0.0)));
+//! }
+//!
+//! fn sway(time: Res<Time>, mut cups: Query<&mut Transform, With<Sway>>) {
+//!     for mut transform in &mut cups {
+//!         transform.translation.x = 0.05 * (2.0 * time.elapsed_secs()).sin();
+//!     }
+//! }
+//! ```
+//!
+//! ## glTF scenes
+//!
+//! Put an [`SphColliderHierarchy`] beside the
+//! [`WorldAssetRoot`](bevy::world_serialization::WorldAssetRoot) of a glTF scene. Once the
+//! scene has spawned, each mesh whose node or mesh name is listed gets an
+//! [`SphCollider::from_mesh`] (`SphColliderHierarchy::default()` takes every mesh; its
+//! `representation` and `motion` apply to all). The component then removes itself and sends
+//! [`SphCollidersReady`]; if the file fails to load, the error is logged and
+//! [`SphColliderHierarchyFailed`] is sent instead.
+//!
+//! ```
+//! use bevy::gltf::GltfAssetLabel;
+//! use bevy::prelude::*;
+//! use bevy::world_serialization::WorldAssetRoot;
+//! use bevy_sph::prelude::*;
+//!
+//! fn spawn_cup(mut commands: Commands, assets: Res<AssetServer>) {
+//!     let scene = assets.load(GltfAssetLabel::Scene(0).from_asset("models/cup.glb"));
+//!     commands.spawn((WorldAssetRoot(scene), SphColliderHierarchy::named(["cup_body"])));
+//! }
+//!
+//! fn report(
+//!     mut ready: MessageReader<SphCollidersReady>,
+//!     mut failed: MessageReader<SphColliderHierarchyFailed>,
+//! ) {
+//!     for m in ready.read() {
+//!         info!("scene {}: {} colliders", m.root, m.colliders);
+//!     }
+//!     for m in failed.read() {
+//!         error!("scene {}: {}", m.root, m.error);
+//!     }
+//! }
+//! ```
+//!
+//! ## Emitters, kill volumes and the particle budget
+//!
+//! A [`FluidEmitter`] pours from a disc of `radius` at its entity along the forward axis
+//! (local −Z) at `speed`: `rate: None` is a full stream at rest density, `Some(n)` at most n
+//! particles per second. A [`FluidKillVolume`] removes the particles in an axis-aligned box
+//! around its entity (scaled; rotation ignored), and so does leaving the domain box
+//! (`domain_min`, `domain_max`). Emission stops at [`SphSettings::max_particles`] and resumes
+//! as particles are removed. [`FluidParticles::world_mut`] adds fluid directly (`fill_block`,
+//! `add_particles`), within the same budget.
+//!
+//! ```
+//! use bevy::prelude::*;
+//! use bevy_sph::core::emitter::FluidBlock;
+//! use bevy_sph::prelude::*;
+//!
+//! fn spawn(mut commands: Commands, mut fluid: ResMut<FluidParticles>) {
+//!     commands.spawn((
+//!         FluidEmitter { rate: Some(2000.0), speed: 1.5, radius: 0.02, ..default() },
+//!         Transform::from_xyz(0.0, 0.5, 0.0).looking_to(Vec3::NEG_Y, Vec3::X),
+//!     ));
+//!     let drain = FluidKillVolume { half_extents: Vec3::new(2.0, 0.1, 2.0) };
+//!     commands.spawn((drain, Transform::from_xyz(0.0, -1.0, 0.0)));
+//!     let (min, max) = (Vec3::splat(-0.1), Vec3::splat(0.1));
+//!     fluid.world_mut().fill_block(&FluidBlock { min, max, velocity: Vec3::ZERO });
+//! }
+//! ```
+//!
+//! ## Settings
+//!
+//! [`SphSettings`] holds the numerics: the solver ([`SphSolver::Dfsph`], the default, is
+//! incompressible to `max_density_error_pct`; `Wcsph` and `Muller2003` are compressible), the
+//! kernel, particle radius, viscosity, budget and time-step mode; [`SphGravity`] the gravity.
+//! Changes apply at the next fixed step. The fluid is built from the settings present when the
+//! plugin is added, so insert them first if a startup system fills fluid. Refused values (see
+//! [`SphSettings::validate`]) leave the old ones in force, log a warning and stay in
+//! [`FluidParticles::settings_error`] until fixed. The particle radius fixes the particles'
+//! mass, so it applies on reset: at the fixed step after [`FluidParticles::clear_fluid`].
+//!
+//! Fixed steps are split into substeps. [`SphTimeStep::Cfl`] (the default) takes the largest
+//! substep the stability bounds allow, clamped to `dt_min..=dt_max`; [`SphTimeStep::Fixed`]
+//! substeps are split when they exceed them. The bounds
+//! ([`StepLimits`](crate::core::world::StepLimits)) are CFL, `cfl` · 2r over the fastest speed
+//! (and over the speed of sound for WCSPH), and explicit viscosity, dt ≤ 0.1 (2r)²/ν;
+//! [`FrameStats::viscosity_limited`] counts the substeps the latter shrank. At millimetre
+//! radii the default ν = 0.01 m²/s forces tiny substeps: use ν ≈ 1e-3 m²/s. Past
+//! `max_substeps` per fixed step the remaining time is dropped.
+//!
+//! [`FrameStats::viscosity_limited`]: crate::core::stats::FrameStats::viscosity_limited
+//!
+//! ```
+//! use bevy::prelude::*;
+//! use bevy_sph::{SphTimeStep, prelude::*};
+//!
+//! let settings = SphSettings {
+//!     solver: SphSolver::Dfsph,
+//!     max_density_error_pct: 0.05,
+//!     particle_radius: 0.004,
+//!     kinematic_viscosity: 1.0e-3,
+//!     time_step: SphTimeStep::Cfl { cfl: 0.4, dt_min: 1.0e-5, dt_max: 2.0e-3 },
+//!     max_particles: 50_000,
+//!     ..default()
+//! };
+//! let moon = SphGravity(Vec3::new(0.0, -1.62, 0.0));
+//! assert!(settings.validate(moon.0).is_ok());
+//! App::new().insert_resource(settings).insert_resource(moon);
+//!
+//! fn refine(mut settings: ResMut<SphSettings>, mut fluid: ResMut<FluidParticles>) {
+//!     settings.particle_radius = 0.003;
+//!     fluid.clear_fluid(); // the new radius applies at the next fixed step
+//! }
+//! fn check(fluid: Res<FluidParticles>) {
+//!     if let Some(why) = fluid.settings_error() {
+//!         warn!("settings refused: {why}");
+//!     }
+//! }
+//! ```
+//!
+//! ## Stepping and scheduling
+//!
+//! [`SphStepping`] pauses the fluid ([`SphStepping::toggle`]) and takes single fixed steps
+//! while paused ([`SphStepping::step_once`]). [`SphPlugin::new`] runs the systems in another
+//! schedule; each run advances the fluid by that schedule's delta time. Order your systems
+//! against [`SphSystems`], chained `SyncColliders` → `Emit` → `Step` → `Writeback`: before
+//! `SyncColliders` to change emitter or collider components for this step, after `Step` to
+//! read its result.
+//!
+//! ```no_run
+//! use bevy::prelude::*;
+//! use bevy_sph::prelude::*;
+//!
+//! fn keys(keys: Res<ButtonInput<KeyCode>>, mut stepping: ResMut<SphStepping>) {
+//!     if keys.just_pressed(KeyCode::Space) {
+//!         stepping.toggle();
+//!     }
+//! }
+//! fn steer(emitters: Query<&mut FluidEmitter>) {}
+//! fn measure(fluid: Res<FluidParticles>) {}
+//!
+//! App::new()
+//!     // one fluid step per frame instead of per fixed step
+//!     .add_plugins((DefaultPlugins, SphPlugins.build().set(SphPlugin::new(Update))))
+//!     .add_systems(Update, (keys, steer.before(SphSystems::SyncColliders)))
+//!     .add_systems(Update, measure.after(SphSystems::Step))
+//!     .run();
+//! ```
+//!
+//! ## Reading the fluid
+//!
+//! [`FluidParticles::world`] is the core's [`FluidWorld`](crate::core::world::FluidWorld):
+//! `positions()`, `velocities()`, and from the last step `densities()` (ρ/ρ0) and
+//! `pressures()` (Pa), one entry per particle. [`FluidParticles::last_frame`] has the
+//! statistics of the last fixed step: substeps and their sizes, phase times, pressure
+//! iterations, the last substep's density error. [`SphDiagnosticsPlugin`] records them in
+//! Bevy's `DiagnosticsStore` under the paths in [`diagnostics`]: `sph/particles`,
+//! `sph/step_ms`, `sph/substeps`, `sph/density_error_pct`, `sph/pressure_iterations`.
+//!
+//! ```
+//! use bevy::diagnostic::DiagnosticsStore;
+//! use bevy::prelude::*;
+//! use bevy_sph::{diagnostics, prelude::*};
+//!
+//! fn in_cup(fluid: Res<FluidParticles>) {
+//!     let world = fluid.world();
+//!     let inside = world.positions().iter().filter(|p| p.y > 0.0 && p.xz().length() < 0.08);
+//!     let fastest = world.velocities().iter().map(|v| v.length()).fold(0.0, f32::max);
+//!     let (n, substeps) = (inside.count(), fluid.last_frame().substeps);
+//!     info!("{n} particles in the cup, {fastest:.2} m/s at most, {substeps} substeps");
+//! }
+//! fn step_time(store: Res<DiagnosticsStore>) {
+//!     if let Some(ms) = store.get(&diagnostics::STEP_MS).and_then(|d| d.smoothed()) {
+//!         info!("fluid step: {ms:.1} ms");
+//!     }
+//! }
+//! ```
+//!
+//! ## Rendering
+//!
+//! With the `render` feature, `SphRenderPlugin` draws every particle as a small shaded sphere
+//! in one instanced draw. `SphRenderSettings` chooses what the colour shows
+//! (`ParticleColorMode::Speed`, `Density` or `Pressure`, each over its own range), the drawn
+//! size (`radius_scale`) and whether the particles are drawn at all (`visible`). To draw the
+//! fluid your own way, disable the plugin and read [`FluidParticles`].
+//!
+//! ```no_run
+//! use bevy::prelude::*;
+//! use bevy_sph::prelude::*;
+//!
+//! let colours = SphRenderSettings { color_mode: ParticleColorMode::Density, ..default() };
+//! App::new().add_plugins((DefaultPlugins, SphPlugins)).insert_resource(colours).run();
+//! // or without particle rendering
+//! App::new().add_plugins((DefaultPlugins, SphPlugins.build().disable::<SphRenderPlugin>()));
+//! ```
+//!
+//! ## Headless
+//!
+//! Without a window (servers, tests) use [`MinimalPlugins`](bevy::MinimalPlugins) and leave the
+//! render plugin out; add `TransformPlugin` if things move. Shapes need nothing else; mesh and
+//! glTF colliders also need `AssetPlugin`, `MeshPlugin`, `WorldSerializationPlugin` and
+//! `GltfPlugin`. Fixed steps follow the clock, so a test drives it by hand:
+//!
+//! ```
+//! use bevy::{prelude::*, time::TimeUpdateStrategy};
+//! use bevy_sph::{core::emitter::FluidBlock, prelude::*};
+//! use std::time::Duration;
+//!
+//! let mut app = App::new();
+//! let tick = TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / 60.0));
+//! app.insert_resource(SphSettings { particle_radius: 0.02, ..default() })
+//!     .add_plugins((MinimalPlugins, TransformPlugin))
+//!     .add_plugins(SphPlugins.build().disable::<SphRenderPlugin>())
+//!     .insert_resource(tick);
+//! app.world_mut().spawn((SphCollider::tank(Vec3::splat(0.2), 0.04), Transform::default()));
+//! let (min, max) = (Vec3::splat(-0.18), Vec3::new(0.18, 0.0, 0.18));
+//! let mut fluid = app.world_mut().resource_mut::<FluidParticles>();
+//! let n = fluid.world_mut().fill_block(&FluidBlock { min, max, velocity: Vec3::ZERO });
+//! for _ in 0..30 {
+//!     app.update();
+//! }
+//! let fluid = app.world().resource::<FluidParticles>();
+//! assert!(fluid.len() == n && fluid.last_frame().substeps > 0);
+//! assert!(fluid.world().positions().iter().all(|p| p.y > -0.25), "the tank holds it");
 //! ```
 
 pub mod collider;

@@ -1,0 +1,135 @@
+//! `--screenshot PATH --frames N` (render N frames, save the window, exit) and
+//! `--record DIR` (save every frame as a numbered PNG). While capturing, every frame advances
+//! the simulation by exactly 1/60 s, so a capture shows the same thing on any machine.
+
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
+use bevy::time::TimeUpdateStrategy;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Frames a screenshot waits for when `--frames` is not given.
+pub const DEFAULT_SCREENSHOT_FRAMES: u32 = 240;
+
+/// What to capture.
+#[derive(Resource, Debug, Clone, Default, PartialEq)]
+pub struct Capture {
+    /// Save the window to this PNG after `frames` frames, then exit.
+    pub screenshot: Option<PathBuf>,
+    /// Save every frame into this directory.
+    pub record: Option<PathBuf>,
+    /// Frames to render (screenshot: before the shot; record: in total, then exit).
+    pub frames: Option<u32>,
+    /// Frames rendered so far.
+    pub frame: u32,
+}
+
+/// Captures frames.
+pub struct CapturePlugin(pub Capture);
+
+impl Plugin for CapturePlugin {
+    fn build(&self, app: &mut App) {
+        let c = self.0.clone();
+        if c.screenshot.is_none() && c.record.is_none() {
+            return;
+        }
+        if let Some(dir) = &c.record
+            && let Err(e) = std::fs::create_dir_all(dir)
+        {
+            error!("teapot: cannot create {}: {e}", dir.display());
+        }
+        app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            1.0 / 60.0,
+        )))
+        .insert_resource(Time::<Fixed>::from_hz(60.0))
+        .insert_resource(c)
+        .add_systems(Last, capture);
+    }
+}
+
+fn capture(mut commands: Commands, mut c: ResMut<Capture>, mut exit: MessageWriter<AppExit>) {
+    c.frame += 1;
+    let frame = c.frame;
+    if let Some(dir) = c.record.clone() {
+        let path = dir.join(format!("frame_{frame:05}.png"));
+        commands
+            .spawn(Screenshot::primary_window())
+            .observe(save_to_disk(path));
+        if c.screenshot.is_none() && c.frames.is_some_and(|n| frame >= n) {
+            exit.write(AppExit::Success);
+        }
+    }
+    if let Some(path) = c.screenshot.clone() {
+        let n = c.frames.unwrap_or(DEFAULT_SCREENSHOT_FRAMES);
+        if frame == n {
+            commands
+                .spawn(Screenshot::primary_window())
+                .observe(save_to_disk(path))
+                .observe(check_not_blank);
+        }
+        if frame > n + 120 {
+            error!("teapot: the screenshot was not captured within 120 frames");
+            exit.write(AppExit::error());
+        }
+    }
+}
+
+/// Below this spread of brightness (standard deviation, 0–255) a screenshot counts as blank.
+pub const BLANK_SPREAD: f32 = 4.0;
+
+/// Standard deviation of the brightness (mean of the first three channels, 0–255) of pixels
+/// of `bytes_per_pixel` bytes; 0 for a uniform image.
+pub fn brightness_spread(data: &[u8], bytes_per_pixel: usize) -> f32 {
+    if bytes_per_pixel < 3 || data.len() < bytes_per_pixel {
+        return 0.0;
+    }
+    let (mut sum, mut sum2, mut n) = (0.0f64, 0.0f64, 0.0f64);
+    for px in data.chunks_exact(bytes_per_pixel) {
+        let v = (px[0] as f64 + px[1] as f64 + px[2] as f64) / 3.0;
+        sum += v;
+        sum2 += v * v;
+        n += 1.0;
+    }
+    let mean = sum / n;
+    ((sum2 / n - mean * mean).max(0.0)).sqrt() as f32
+}
+
+/// Exits after the screenshot: with an error (code 3) if it is blank.
+fn check_not_blank(shot: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>) {
+    let image = &shot.image;
+    let bytes_per_pixel = image
+        .texture_descriptor
+        .format
+        .block_copy_size(None)
+        .unwrap_or(4) as usize;
+    let spread = image
+        .data
+        .as_deref()
+        .map_or(0.0, |d| brightness_spread(d, bytes_per_pixel));
+    if spread < BLANK_SPREAD {
+        error!("teapot: the screenshot is blank (brightness spread {spread:.2} < {BLANK_SPREAD})");
+        exit.write(AppExit::from_code(3));
+    } else {
+        info!("teapot: screenshot brightness spread {spread:.1} (not blank)");
+        exit.write(AppExit::Success);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uniform_images_are_blank_and_scenes_are_not() {
+        let grey = vec![90u8; 64 * 4];
+        assert_eq!(brightness_spread(&grey, 4), 0.0);
+        let mut scene = grey.clone();
+        for (i, px) in scene.chunks_exact_mut(4).enumerate() {
+            if i % 3 == 0 {
+                px[..3].copy_from_slice(&[230, 200, 180]);
+            }
+        }
+        assert!(brightness_spread(&scene, 4) > BLANK_SPREAD);
+        assert_eq!(brightness_spread(&[], 4), 0.0);
+    }
+}

@@ -1,0 +1,207 @@
+//! The command line: `teapot [--scene teapot|box] [--particles N] [--solver S]
+//! [--screenshot PATH --frames N] [--record DIR [--frames N]]`.
+
+use crate::scenes::SceneKind;
+use bevy_sph::SphSolver;
+use std::fmt;
+use std::path::PathBuf;
+
+/// What the command line asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// The scene to open.
+    pub scene: SceneKind,
+    /// Particle budget (the teapot scene's default is the report's 8000).
+    pub particles: Option<usize>,
+    /// Pressure solver instead of the scene's.
+    pub solver: Option<SphSolver>,
+    /// Render `frames` frames, save the window to this PNG and exit.
+    pub screenshot: Option<PathBuf>,
+    /// Write every frame to this directory as `frame_00000.png`, … (a PNG sequence).
+    pub record: Option<PathBuf>,
+    /// Frames to render before the screenshot, or to record (then exit).
+    pub frames: Option<u32>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            scene: SceneKind::Teapot,
+            particles: None,
+            solver: None,
+            screenshot: None,
+            record: None,
+            frames: None,
+        }
+    }
+}
+
+impl Options {
+    /// True when the app renders a fixed number of frames with a fixed time per frame (for
+    /// screenshots and recordings), rather than in real time.
+    pub fn is_capture(&self) -> bool {
+        self.screenshot.is_some() || self.record.is_some()
+    }
+}
+
+/// The usage text.
+pub const USAGE: &str = "\
+teapot: water poured from a teapot into a cup (bevy_sph)
+
+USAGE:
+    teapot [OPTIONS]
+
+OPTIONS:
+    --scene <teapot|box>    scene to open (default teapot)
+    --particles <N>         particle budget (teapot default 8000)
+    --solver <S>            muller2003 | wcsph | dfsph (default: the scene's)
+    --screenshot <PATH>     render --frames frames (default 240), save a PNG, exit
+    --record <DIR>          save every frame as DIR/frame_00000.png… (with --frames: then exit)
+    --frames <N>            frames to render before the screenshot / to record
+    -h, --help              this text
+
+Captures advance the simulation by exactly 1/60 s per frame, whatever the frame rate.";
+
+/// A command line that cannot be run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CliError {
+    /// `--help` was asked for.
+    Help,
+    /// What is wrong, naming the option.
+    Invalid(String),
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::Help => f.write_str(USAGE),
+            CliError::Invalid(m) => write!(f, "teapot: {m}\n(run `teapot --help` for the options)"),
+        }
+    }
+}
+
+impl std::error::Error for CliError {}
+
+/// Parses a solver name (case-insensitive).
+pub fn parse_solver(s: &str) -> Option<SphSolver> {
+    match s.to_ascii_lowercase().as_str() {
+        "muller" | "muller2003" | "müller2003" | "mueller2003" => Some(SphSolver::Muller2003),
+        "wcsph" => Some(SphSolver::Wcsph),
+        "dfsph" => Some(SphSolver::Dfsph),
+        _ => None,
+    }
+}
+
+/// Parses the arguments after the program name.
+pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError> {
+    let mut o = Options::default();
+    let mut args = args.into_iter();
+    while let Some(flag) = args.next() {
+        let mut value = |name: &str| {
+            args.next()
+                .ok_or_else(|| CliError::Invalid(format!("{name} needs a value")))
+        };
+        match flag.as_str() {
+            "-h" | "--help" => return Err(CliError::Help),
+            "--scene" => {
+                let v = value("--scene")?;
+                o.scene = SceneKind::parse(&v).ok_or_else(|| {
+                    CliError::Invalid(format!("--scene: unknown scene {v:?} (teapot or box)"))
+                })?;
+            }
+            "--particles" => {
+                let v = value("--particles")?;
+                let n: usize = v.parse().map_err(|_| {
+                    CliError::Invalid(format!("--particles: {v:?} is not a whole number"))
+                })?;
+                if n == 0 || n > sph_budget_limit() {
+                    return Err(CliError::Invalid(format!(
+                        "--particles: {n} is out of range (1 to {})",
+                        sph_budget_limit()
+                    )));
+                }
+                o.particles = Some(n);
+            }
+            "--solver" => {
+                let v = value("--solver")?;
+                o.solver = Some(parse_solver(&v).ok_or_else(|| {
+                    CliError::Invalid(format!(
+                        "--solver: unknown solver {v:?} (muller2003, wcsph or dfsph)"
+                    ))
+                })?);
+            }
+            "--screenshot" => o.screenshot = Some(PathBuf::from(value("--screenshot")?)),
+            "--record" => o.record = Some(PathBuf::from(value("--record")?)),
+            "--frames" => {
+                let v = value("--frames")?;
+                let n: u32 = v.parse().map_err(|_| {
+                    CliError::Invalid(format!("--frames: {v:?} is not a whole number"))
+                })?;
+                if n == 0 {
+                    return Err(CliError::Invalid("--frames: must be at least 1".into()));
+                }
+                o.frames = Some(n);
+            }
+            other => {
+                return Err(CliError::Invalid(format!("unknown option {other:?}")));
+            }
+        }
+    }
+    Ok(o)
+}
+
+fn sph_budget_limit() -> usize {
+    bevy_sph::core::settings::MAX_PARTICLE_BUDGET
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn defaults_open_the_teapot() {
+        assert_eq!(parse(args("")).unwrap(), Options::default());
+        assert!(!Options::default().is_capture());
+    }
+
+    #[test]
+    fn every_option_is_read() {
+        let o = parse(args(
+            "--scene box --particles 2000 --solver WCSPH --screenshot a.png --frames 30",
+        ))
+        .unwrap();
+        assert_eq!(o.scene, SceneKind::Box);
+        assert_eq!(o.particles, Some(2000));
+        assert_eq!(o.solver, Some(SphSolver::Wcsph));
+        assert_eq!(o.screenshot, Some(PathBuf::from("a.png")));
+        assert_eq!(o.frames, Some(30));
+        assert!(o.is_capture());
+        let o = parse(args("--record out --solver muller2003")).unwrap();
+        assert_eq!(o.record, Some(PathBuf::from("out")));
+        assert_eq!(o.solver, Some(SphSolver::Muller2003));
+    }
+
+    #[test]
+    fn bad_arguments_name_the_option() {
+        for (line, needle) in [
+            ("--scene kitchen", "--scene"),
+            ("--particles lots", "--particles"),
+            ("--particles 0", "--particles"),
+            ("--particles 999999999999", "out of range"),
+            ("--solver pcisph", "--solver"),
+            ("--frames 0", "--frames"),
+            ("--frames", "needs a value"),
+            ("--fast", "unknown option"),
+        ] {
+            match parse(args(line)) {
+                Err(CliError::Invalid(m)) => assert!(m.contains(needle), "{line}: {m}"),
+                other => panic!("{line}: {other:?}"),
+            }
+        }
+        assert_eq!(parse(args("--help")), Err(CliError::Help));
+    }
+}

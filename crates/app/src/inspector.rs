@@ -1,0 +1,616 @@
+//! The egui inspector (Tab) and the help overlay (H).
+//!
+//! The inspector edits a draft of [`SphSettings`]; a draft that does not validate is not
+//! applied, and the reason is shown in red until it is fixed. The particle radius is kept
+//! aside and applied by the next reset (R), which rebuilds the fluid at the new resolution.
+
+use crate::controls::{Action, KEYMAP, POINTER_HELP, UiState};
+use crate::history::StepHistory;
+use crate::scenes::{ActiveScene, PendingRadius, SceneKind, SpoutEmitter};
+use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
+use bevy_sph::prelude::*;
+use bevy_sph::{SphKernel, SphTimeStep, SphViscosity};
+
+/// The inspector's draft and the reason it was refused, if it was.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct InspectorDraft {
+    /// The settings being edited; `None` until the first frame copies the applied ones.
+    pub settings: Option<SphSettings>,
+    /// Why the draft is not applied.
+    pub refused: Option<String>,
+}
+
+/// Shows the inspector and the help.
+pub struct InspectorPlugin;
+
+impl Plugin for InspectorPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<InspectorDraft>()
+            .add_systems(EguiPrimaryContextPass, (inspector, help_overlay, hint));
+    }
+}
+
+/// Applies an edited draft: valid settings replace the applied ones (the radius is kept aside
+/// for the next reset); invalid ones are refused with the reason.
+pub fn apply_draft(
+    draft: &SphSettings,
+    applied: &SphSettings,
+    gravity: Vec3,
+) -> Result<(SphSettings, Option<f32>), String> {
+    draft.validate(gravity).map_err(|e| e.to_string())?;
+    let mut next = draft.clone();
+    let pending =
+        (draft.particle_radius != applied.particle_radius).then_some(draft.particle_radius);
+    next.particle_radius = applied.particle_radius;
+    Ok((next, pending))
+}
+
+fn solver_name(s: SphSolver) -> &'static str {
+    match s {
+        SphSolver::Muller2003 => "Müller 2003 (the report's)",
+        SphSolver::Wcsph => "WCSPH (Tait)",
+        SphSolver::Dfsph => "DFSPH",
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn inspector(
+    mut contexts: EguiContexts,
+    ui_state: Res<UiState>,
+    mut draft: ResMut<InspectorDraft>,
+    mut settings: ResMut<SphSettings>,
+    mut gravity: ResMut<SphGravity>,
+    mut pending_radius: ResMut<PendingRadius>,
+    mut stepping: ResMut<SphStepping>,
+    mut render: ResMut<SphRenderSettings>,
+    mut emitters: Query<&mut FluidEmitter, With<SpoutEmitter>>,
+    fluid: Res<FluidParticles>,
+    history: Res<StepHistory>,
+    scene: Res<ActiveScene>,
+    diagnostics: Res<DiagnosticsStore>,
+    real: Res<Time<Real>>,
+    mut actions: MessageWriter<Action>,
+) -> Result {
+    if !ui_state.inspector {
+        return Ok(());
+    }
+    let ctx = contexts.ctx_mut()?;
+    if draft.settings.is_none() || (scene.is_changed() && draft.refused.is_none()) {
+        draft.settings = Some(settings.clone());
+    }
+    let mut d = draft.settings.clone().unwrap_or_else(|| settings.clone());
+    let before = d.clone();
+
+    egui::Window::new("bevy_sph inspector")
+        .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
+        .default_width(310.0)
+        .resizable(false)
+        .vscroll(true)
+        .show(ctx, |ui| {
+            // --- scene and stepping
+            ui.horizontal(|ui| {
+                for (kind, label) in [(SceneKind::Teapot, "1 teapot"), (SceneKind::Box, "2 box")] {
+                    if ui.selectable_label(scene.kind == kind, label).clicked() {
+                        actions.write(Action::Scene(kind));
+                    }
+                }
+                if ui.button("R reset").clicked() {
+                    actions.write(Action::Reset);
+                }
+            });
+            ui.horizontal(|ui| {
+                let label = if stepping.paused {
+                    "▶ run (Space)"
+                } else {
+                    "⏸ pause (Space)"
+                };
+                if ui.button(label).clicked() {
+                    stepping.toggle();
+                }
+                if ui
+                    .add_enabled(stepping.paused, egui::Button::new("step (N)"))
+                    .clicked()
+                {
+                    stepping.step_once();
+                }
+            });
+
+            // --- live figures
+            ui.separator();
+            live_figures(ui, &fluid, &history, &diagnostics, &real);
+
+            // --- solver
+            egui::CollapsingHeader::new("Solver")
+                .default_open(true)
+                .show(ui, |ui| {
+                    egui::ComboBox::from_label("pressure solver")
+                        .selected_text(solver_name(d.solver))
+                        .show_ui(ui, |ui| {
+                            for s in [SphSolver::Muller2003, SphSolver::Wcsph, SphSolver::Dfsph] {
+                                ui.selectable_value(&mut d.solver, s, solver_name(s));
+                            }
+                        });
+                    egui::ComboBox::from_label("kernel")
+                        .selected_text(format!("{:?}", d.kernel))
+                        .show_ui(ui, |ui| {
+                            for k in [
+                                SphKernel::CubicSpline,
+                                SphKernel::WendlandC2,
+                                SphKernel::Muller2003,
+                            ] {
+                                ui.selectable_value(&mut d.kernel, k, format!("{k:?}"));
+                            }
+                        });
+                    match d.solver {
+                        SphSolver::Muller2003 => {
+                            number(
+                                ui,
+                                "gas constant k (Pa)",
+                                &mut d.gas_constant,
+                                10.0,
+                                -1e7..=1e7,
+                            );
+                            ui.checkbox(
+                                &mut d.negative_pressure,
+                                "negative pressures (the report's p = k(ρ−ρ0))",
+                            );
+                        }
+                        SphSolver::Wcsph => {
+                            number(ui, "stiffness B (Pa)", &mut d.stiffness, 1000.0, -1e9..=1e9);
+                            number(ui, "exponent γ", &mut d.exponent, 0.1, -100.0..=100.0);
+                        }
+                        SphSolver::Dfsph => {
+                            number(
+                                ui,
+                                "density tolerance (%)",
+                                &mut d.max_density_error_pct,
+                                0.001,
+                                -10.0..=100.0,
+                            );
+                            int(ui, "min iterations", &mut d.min_iterations, 0..=1000);
+                            int(ui, "max iterations", &mut d.max_iterations, 0..=10_000);
+                            ui.checkbox(&mut d.divergence_solve, "divergence solve");
+                            if d.divergence_solve {
+                                number(
+                                    ui,
+                                    "divergence tolerance (%)",
+                                    &mut d.max_divergence_error_pct,
+                                    0.01,
+                                    -10.0..=100.0,
+                                );
+                                int(
+                                    ui,
+                                    "max divergence iterations",
+                                    &mut d.max_divergence_iterations,
+                                    0..=10_000,
+                                );
+                            }
+                            ui.checkbox(&mut d.warm_start, "warm start");
+                        }
+                    }
+                });
+
+            egui::CollapsingHeader::new("Fluid").show(ui, |ui| {
+                egui::ComboBox::from_label("viscosity")
+                    .selected_text(format!("{:?}", d.viscosity))
+                    .show_ui(ui, |ui| {
+                        for v in [
+                            SphViscosity::None,
+                            SphViscosity::Standard,
+                            SphViscosity::MullerLaplacian,
+                        ] {
+                            ui.selectable_value(&mut d.viscosity, v, format!("{v:?}"));
+                        }
+                    });
+                number(
+                    ui,
+                    "kinematic viscosity ν (m²/s)",
+                    &mut d.kinematic_viscosity,
+                    1e-4,
+                    -1.0..=10.0,
+                );
+                number(
+                    ui,
+                    "rest density ρ0 (kg/m³)",
+                    &mut d.rest_density,
+                    1.0,
+                    -1e5..=1e5,
+                );
+                number(
+                    ui,
+                    "particle radius (m)",
+                    &mut d.particle_radius,
+                    1e-4,
+                    -1.0..=1.0,
+                );
+                if let Some(r) = pending_radius.0 {
+                    ui.colored_label(
+                        egui::Color32::from_rgb(230, 180, 60),
+                        format!("radius {r} m applies on reset (R)"),
+                    );
+                }
+                let mut budget = d.max_particles as f64;
+                number_f64(ui, "particle budget", &mut budget, 100.0, 0.0..=1e9);
+                d.max_particles = budget.max(0.0) as usize;
+            });
+
+            egui::CollapsingHeader::new("Time step").show(ui, |ui| {
+                let mut cfl_mode = matches!(d.time_step, SphTimeStep::Cfl { .. });
+                ui.horizontal(|ui| {
+                    if ui
+                        .radio_value(&mut cfl_mode, true, "CFL-adaptive")
+                        .changed()
+                        || ui.radio_value(&mut cfl_mode, false, "fixed").changed()
+                    {
+                        d.time_step = if cfl_mode {
+                            SphTimeStep::default()
+                        } else {
+                            SphTimeStep::Fixed { dt: 1.0e-3 }
+                        };
+                    }
+                });
+                match &mut d.time_step {
+                    SphTimeStep::Cfl {
+                        cfl,
+                        dt_min,
+                        dt_max,
+                    } => {
+                        number(ui, "Courant number", cfl, 0.01, -10.0..=10.0);
+                        number(ui, "dt min (s)", dt_min, 1e-5, -1.0..=1.0);
+                        number(ui, "dt max (s)", dt_max, 1e-4, -1.0..=1.0);
+                    }
+                    SphTimeStep::Fixed { dt } => number(ui, "dt (s)", dt, 1e-4, -1.0..=1.0),
+                }
+                int(
+                    ui,
+                    "max substeps per frame",
+                    &mut d.max_substeps,
+                    0..=100_000,
+                );
+            });
+
+            egui::CollapsingHeader::new("Emitter").show(ui, |ui| {
+                let mut any = false;
+                for mut e in &mut emitters {
+                    any = true;
+                    ui.checkbox(&mut e.enabled, "pouring (O)");
+                    let mut limited = e.rate.is_some();
+                    ui.checkbox(&mut limited, "limit the rate");
+                    if limited {
+                        let mut rate = e.rate.unwrap_or(500.0);
+                        number(ui, "rate (particles/s)", &mut rate, 10.0, 1.0..=1e6);
+                        e.rate = Some(rate);
+                    } else {
+                        e.rate = None;
+                    }
+                    number(ui, "speed (m/s)", &mut e.speed, 0.01, 0.01..=20.0);
+                    number(ui, "opening radius (m)", &mut e.radius, 1e-4, 1e-4..=1.0);
+                }
+                if !any {
+                    ui.label("no emitter in this scene");
+                }
+            });
+
+            egui::CollapsingHeader::new("Gravity").show(ui, |ui| {
+                let mut g = gravity.0;
+                ui.horizontal(|ui| {
+                    ui.label("g (m/s²)");
+                    for (i, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                        ui.add(
+                            egui::DragValue::new(&mut g[i])
+                                .speed(0.1)
+                                .range(-100.0..=100.0)
+                                .prefix(axis),
+                        );
+                    }
+                });
+                ui.label(format!("|g| = {:.2} m/s²   ([ and ] turn it)", g.length()));
+                if ui.button("point down (−9.81 y)").clicked() {
+                    g = Vec3::new(0.0, -9.81, 0.0);
+                }
+                if g != gravity.0 {
+                    match d.validate(g) {
+                        Ok(()) => gravity.0 = g,
+                        Err(e) => draft.refused = Some(e.to_string()),
+                    }
+                }
+            });
+
+            egui::CollapsingHeader::new("Rendering").show(ui, |ui| {
+                ui.checkbox(&mut render.visible, "draw particles");
+                ui.horizontal(|ui| {
+                    ui.label("colour by");
+                    for m in [
+                        ParticleColorMode::Speed,
+                        ParticleColorMode::Density,
+                        ParticleColorMode::Pressure,
+                    ] {
+                        ui.selectable_value(&mut render.color_mode, m, format!("{m:?}"));
+                    }
+                });
+                number(
+                    ui,
+                    "drawn radius (× r)",
+                    &mut render.radius_scale,
+                    0.01,
+                    0.1..=4.0,
+                );
+            });
+
+            if let Some(reason) = &draft.refused {
+                ui.separator();
+                ui.colored_label(
+                    egui::Color32::from_rgb(235, 80, 70),
+                    format!("refused: {reason}"),
+                );
+                ui.label("(the previous values stay in force)");
+            } else if let Some(e) = fluid.settings_error() {
+                ui.separator();
+                ui.colored_label(
+                    egui::Color32::from_rgb(235, 80, 70),
+                    format!("refused by the engine: {e}"),
+                );
+            }
+        });
+
+    if d != before {
+        match apply_draft(&d, &settings, gravity.0) {
+            Ok((next, pending)) => {
+                if next != *settings {
+                    *settings = next;
+                }
+                pending_radius.0 = pending;
+                draft.refused = None;
+            }
+            Err(reason) => draft.refused = Some(reason),
+        }
+    }
+    draft.settings = Some(d);
+    Ok(())
+}
+
+fn number(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut f32,
+    speed: f64,
+    range: std::ops::RangeInclusive<f32>,
+) {
+    ui.horizontal(|ui| {
+        ui.add(
+            egui::DragValue::new(value)
+                .speed(speed)
+                .range(range)
+                .max_decimals(6),
+        );
+        ui.label(label);
+    });
+}
+
+fn number_f64(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut f64,
+    speed: f64,
+    range: std::ops::RangeInclusive<f64>,
+) {
+    ui.horizontal(|ui| {
+        ui.add(
+            egui::DragValue::new(value)
+                .speed(speed)
+                .range(range)
+                .max_decimals(0),
+        );
+        ui.label(label);
+    });
+}
+
+fn int(ui: &mut egui::Ui, label: &str, value: &mut u32, range: std::ops::RangeInclusive<u32>) {
+    ui.horizontal(|ui| {
+        ui.add(egui::DragValue::new(value).speed(1.0).range(range));
+        ui.label(label);
+    });
+}
+
+fn live_figures(
+    ui: &mut egui::Ui,
+    fluid: &FluidParticles,
+    history: &StepHistory,
+    diagnostics: &DiagnosticsStore,
+    real: &Time<Real>,
+) {
+    let f = fluid.last_frame();
+    let fps = diagnostics
+        .get(&FrameTimeDiagnosticsPlugin::FPS)
+        .and_then(|d| d.smoothed())
+        .unwrap_or(0.0);
+    let rtf = history.real_time_factor(real.elapsed_secs_f64(), 1.0);
+    let cost = history.cost_per_simulated_second();
+    egui::Grid::new("figures").num_columns(2).show(ui, |ui| {
+        let budget = fluid.world().settings().max_particles;
+        ui.label("particles");
+        ui.label(format!(
+            "{} / {budget}  (+{} boundary)",
+            fluid.len(),
+            fluid.world().boundaries.particle_count()
+        ));
+        ui.end_row();
+        ui.label("substeps / frame");
+        ui.label(format!(
+            "{}  (dt {:.2}–{:.2} ms)",
+            f.substeps,
+            f.dt_min * 1e3,
+            f.dt_max * 1e3
+        ));
+        ui.end_row();
+        ui.label("ms per step");
+        ui.label(format!("{:.2}", f.times.total_ms()));
+        ui.end_row();
+        ui.label("density error");
+        ui.label(format!(
+            "{:.3} % mean, {:.2} % max",
+            f.last.density_error_avg * 100.0,
+            f.last.density_error_max * 100.0
+        ));
+        ui.end_row();
+        ui.label("real-time factor");
+        ui.label(rtf.map_or("–".into(), |r| format!("{r:.2}")));
+        ui.end_row();
+        ui.label("cost");
+        ui.label(cost.map_or("–".into(), |c| format!("{c:.2} s per simulated s")));
+        ui.end_row();
+        ui.label("FPS");
+        ui.label(format!("{fps:.1}"));
+        ui.end_row();
+        if f.viscosity_limited > 0 || f.cfl_clamped > 0 || f.dropped > 0.0 {
+            ui.label("step guards");
+            ui.label(format!(
+                "{} viscosity-limited, {} CFL-clamped, {:.1} ms dropped",
+                f.viscosity_limited,
+                f.cfl_clamped,
+                f.dropped * 1e3
+            ));
+            ui.end_row();
+        }
+    });
+    let ms: Vec<[f64; 2]> = history
+        .samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| [i as f64, s.step_ms])
+        .collect();
+    let err: Vec<[f64; 2]> = history
+        .samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| [i as f64, s.density_error_pct as f64 * 100.0])
+        .collect();
+    egui_plot::Plot::new("history")
+        .height(90.0)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .include_y(0.0)
+        .legend(egui_plot::Legend::default())
+        .show(ui, |p| {
+            p.line(egui_plot::Line::new(
+                "ms per step",
+                egui_plot::PlotPoints::from(ms),
+            ));
+            p.line(egui_plot::Line::new(
+                "density error (0.01 %)",
+                egui_plot::PlotPoints::from(err),
+            ));
+        });
+}
+
+fn help_overlay(mut contexts: EguiContexts, mut ui_state: ResMut<UiState>) -> Result {
+    if !ui_state.help {
+        return Ok(());
+    }
+    let ctx = contexts.ctx_mut()?;
+    let mut open = true;
+    egui::Window::new("Keys")
+        .anchor(egui::Align2::LEFT_TOP, [8.0, 8.0])
+        .collapsible(false)
+        .resizable(false)
+        .open(&mut open)
+        .show(ctx, |ui| {
+            egui::Grid::new("keys")
+                .num_columns(2)
+                .striped(true)
+                .show(ui, |ui| {
+                    for (k, what) in POINTER_HELP {
+                        ui.strong(*k);
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                    for b in KEYMAP {
+                        ui.strong(b.label);
+                        ui.label(b.help);
+                        ui.end_row();
+                    }
+                });
+        });
+    if !open {
+        ui_state.help = false;
+    }
+    Ok(())
+}
+
+fn hint(
+    mut contexts: EguiContexts,
+    stepping: Res<SphStepping>,
+    scene: Res<ActiveScene>,
+    fluid: Res<FluidParticles>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    egui::Area::new(egui::Id::new("hint"))
+        .anchor(egui::Align2::LEFT_BOTTOM, [10.0, -10.0])
+        .show(ctx, |ui| {
+            ui.set_min_width(520.0);
+            ui.label(
+                egui::RichText::new(format!(
+                    "{} · {} · {} particles · H: keys · Tab: inspector",
+                    scene.kind.name(),
+                    if stepping.paused {
+                        "paused (Space)"
+                    } else {
+                        "running"
+                    },
+                    fluid.len()
+                ))
+                .color(egui::Color32::from_gray(230))
+                .background_color(egui::Color32::from_black_alpha(140)),
+            );
+        });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_valid_draft_is_applied_and_the_radius_waits_for_a_reset() {
+        let applied = SphSettings::default();
+        let mut d = applied.clone();
+        d.kinematic_viscosity = 0.002;
+        d.particle_radius = applied.particle_radius * 2.0;
+        let (next, pending) = apply_draft(&d, &applied, Vec3::NEG_Y * 9.81).unwrap();
+        assert_eq!(next.kinematic_viscosity, 0.002);
+        assert_eq!(next.particle_radius, applied.particle_radius);
+        assert_eq!(pending, Some(d.particle_radius));
+    }
+
+    #[test]
+    fn invalid_drafts_are_refused_with_the_field_named() {
+        let applied = SphSettings::default();
+        for (edit, field) in [
+            (
+                (|s: &mut SphSettings| s.kinematic_viscosity = -1.0) as fn(&mut SphSettings),
+                "kinematic_viscosity",
+            ),
+            (|s| s.rest_density = 0.0, "rest_density"),
+            (|s| s.particle_radius = -0.01, "particle_radius"),
+            (|s| s.max_density_error_pct = -0.1, "max_density_error"),
+            (
+                |s| {
+                    s.time_step = SphTimeStep::Cfl {
+                        cfl: 0.4,
+                        dt_min: 0.01,
+                        dt_max: 0.001,
+                    }
+                },
+                "dt_m",
+            ),
+        ] {
+            let mut d = applied.clone();
+            edit(&mut d);
+            let reason = apply_draft(&d, &applied, Vec3::NEG_Y * 9.81).unwrap_err();
+            assert!(reason.contains(field), "{field}: {reason}");
+        }
+    }
+}

@@ -1,0 +1,107 @@
+//! # The teapot app
+//!
+//! Water poured from a teapot into a cup on a table in a small room, simulated with
+//! [`bevy_sph`] and drawn as particles, with the controls of the course report it started
+//! from, and an egui inspector for every parameter. A second scene, the report's small box,
+//! is for watching the fluid while gravity turns.
+//!
+//! | module | what it holds |
+//! | --- | --- |
+//! | [`cli`] | the command line |
+//! | [`scenes`] | the two scenes, loading and resetting them |
+//! | [`controls`] | the key map and its actions |
+//! | [`camera`] | the orbit camera (mouse, W/S) |
+//! | [`inspector`] | the egui inspector and the help overlay |
+//! | [`history`] | live figures: step history, real-time factor, cost |
+//! | [`capture`] | screenshots and PNG sequences |
+
+pub mod camera;
+pub mod capture;
+pub mod cli;
+pub mod controls;
+pub mod history;
+pub mod inspector;
+pub mod scenes;
+
+use bevy::diagnostic::FrameTimeDiagnosticsPlugin;
+use bevy::prelude::*;
+use bevy_sph::prelude::*;
+use cli::Options;
+
+/// Everything of the app but the window: scenes, controls, camera, inspector, history and
+/// capture, on top of `DefaultPlugins` added by the caller.
+pub struct TeapotAppPlugin(pub Options);
+
+impl Plugin for TeapotAppPlugin {
+    fn build(&self, app: &mut App) {
+        let o = &self.0;
+        app.insert_resource(ClearColor(Color::srgb(0.12, 0.13, 0.15)))
+            .insert_resource(GlobalAmbientLight {
+                brightness: 180.0,
+                ..default()
+            })
+            .add_plugins(scenes::ScenesPlugin {
+                initial: o.scene,
+                overrides: scenes::SceneOverrides {
+                    particles: o.particles,
+                    solver: o.solver,
+                },
+            })
+            .add_plugins((
+                SphPlugins,
+                FrameTimeDiagnosticsPlugin::default(),
+                bevy_egui::EguiPlugin::default(),
+                controls::ControlsPlugin,
+                camera::CameraPlugin,
+                history::HistoryPlugin,
+                inspector::InspectorPlugin,
+                capture::CapturePlugin(capture::Capture {
+                    screenshot: o.screenshot.clone(),
+                    record: o.record.clone(),
+                    frames: o.frames,
+                    frame: 0,
+                }),
+            ))
+            .insert_resource(SphRenderSettings {
+                speed_range: 1.5,
+                ..default()
+            });
+    }
+}
+
+/// Where the assets are: `BEVY_ASSET_ROOT/assets` if that is set (Bevy's own rule), else the
+/// workspace's `assets/` when it exists (a `cargo run` from the clone), else `assets/` next to
+/// the working directory.
+pub fn asset_dir() -> String {
+    if std::env::var_os("BEVY_ASSET_ROOT").is_some() {
+        return "assets".into();
+    }
+    let workspace = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets");
+    if std::path::Path::new(workspace).join("models").is_dir() {
+        workspace.into()
+    } else {
+        "assets".into()
+    }
+}
+
+/// The app as `cargo run --release` starts it: a 1280 × 720 window and [`TeapotAppPlugin`].
+pub fn app(options: Options) -> App {
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "bevy_sph: teapot".into(),
+                    resolution: (1280, 720).into(),
+                    ..default()
+                }),
+                ..default()
+            })
+            .set(AssetPlugin {
+                file_path: asset_dir(),
+                ..default()
+            }),
+    )
+    .add_plugins(TeapotAppPlugin(options));
+    app
+}
