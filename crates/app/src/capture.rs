@@ -22,6 +22,8 @@ pub struct Capture {
     pub frames: Option<u32>,
     /// Frames rendered so far.
     pub frame: u32,
+    /// Frames of the recording written to disk so far.
+    pub saved: u32,
 }
 
 /// Captures frames.
@@ -51,12 +53,23 @@ fn capture(mut commands: Commands, mut c: ResMut<Capture>, mut exit: MessageWrit
     c.frame += 1;
     let frame = c.frame;
     if let Some(dir) = c.record.clone() {
-        let path = dir.join(format!("frame_{frame:05}.png"));
-        commands
-            .spawn(Screenshot::primary_window())
-            .observe(save_to_disk(path));
-        if c.screenshot.is_none() && c.frames.is_some_and(|n| frame >= n) {
-            exit.write(AppExit::Success);
+        let limit = c.frames.filter(|_| c.screenshot.is_none());
+        if limit.is_none_or(|n| frame <= n) {
+            let path = dir.join(format!("frame_{frame:05}.png"));
+            commands
+                .spawn(Screenshot::primary_window())
+                .observe(save_to_disk(path))
+                .observe(|_: On<ScreenshotCaptured>, mut c: ResMut<Capture>| c.saved += 1);
+        }
+        // screenshots arrive a few frames late: exit once the last one is on disk
+        if let Some(n) = limit {
+            if c.saved >= n {
+                info!("teapot: recorded {n} frames into {}", dir.display());
+                exit.write(AppExit::Success);
+            } else if frame > n + 300 {
+                error!("teapot: only {} of {n} frames were recorded", c.saved);
+                exit.write(AppExit::error());
+            }
         }
     }
     if let Some(path) = c.screenshot.clone() {

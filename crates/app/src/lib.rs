@@ -28,6 +28,10 @@ use bevy::prelude::*;
 use bevy_sph::prelude::*;
 use cli::Options;
 
+/// Most simulated time one frame may catch up on (s); beyond it the simulation runs slower
+/// than real time (the inspector shows the real-time factor).
+pub const MAX_CATCH_UP: f64 = 0.05;
+
 /// Everything of the app but the window: scenes, controls, camera, inspector, history and
 /// capture, on top of `DefaultPlugins` added by the caller.
 pub struct TeapotAppPlugin(pub Options);
@@ -60,7 +64,13 @@ impl Plugin for TeapotAppPlugin {
                     record: o.record.clone(),
                     frames: o.frames,
                     frame: 0,
+                    saved: 0,
                 }),
+            ))
+            // a slow machine gets slow motion, not a frozen window: at most three fixed
+            // steps (1/20 s) of catch-up per frame
+            .insert_resource(Time::<Virtual>::from_max_delta(
+                std::time::Duration::from_secs_f64(MAX_CATCH_UP),
             ))
             .insert_resource(SphRenderSettings {
                 speed_range: 1.5,
