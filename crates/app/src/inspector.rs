@@ -77,8 +77,10 @@ fn inspector(
         return Ok(());
     }
     let ctx = contexts.ctx_mut()?;
-    if draft.settings.is_none() || (scene.is_changed() && draft.refused.is_none()) {
+    // a scene load replaces the settings: edit those from then on
+    if draft.settings.is_none() || scene.is_changed() {
         draft.settings = Some(settings.clone());
+        draft.refused = None;
     }
     let mut d = draft.settings.clone().unwrap_or_else(|| settings.clone());
     let before = d.clone();
