@@ -5,6 +5,7 @@
 //! (about one every four steps here); that allocation is rayon's, not the engine's.
 
 use integration_tests::{dfsph, tank_with_block};
+use sph::effects::{EffectKind, EffectSpec};
 use sph::prelude::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -36,7 +37,17 @@ unsafe impl GlobalAlloc for CountingAllocator {
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-fn allocations_per_step(solver: SolverSettings) -> usize {
+fn allocations_per_step(solver: SolverSettings, effects: Vec<EffectSpec>) -> usize {
+    allocations_per_step_in(solver, effects, false)
+}
+
+/// With `kinematic`, a boundary sphere turns through the water and a boundary box turns far
+/// from it (left out by culling).
+fn allocations_per_step_in(
+    solver: SolverSettings,
+    effects: Vec<EffectSpec>,
+    kinematic: bool,
+) -> usize {
     let settings = SimulationSettings {
         particle_radius: 0.02,
         solver,
@@ -44,6 +55,32 @@ fn allocations_per_step(solver: SolverSettings) -> usize {
     };
     let mut world = tank_with_block(settings, Vec3::new(1.2, 0.8, 0.5), [12, 10, 8]);
     world.add_collider(Collider::sphere(Vec3::new(0.8, 0.1, 0.25), 0.1));
+    world.set_effects(effects).unwrap();
+    if kinematic {
+        let d = settings.spacing();
+        let sphere = sph::sampling::sphere_surface(Vec3::new(0.15, 0.0, 0.0), 0.06, d).unwrap();
+        let id = world.add_boundary(BoundarySet::new(
+            "stirrer",
+            BoundaryMotion::Kinematic,
+            sphere,
+            Pose {
+                translation: Vec3::new(0.3, 0.15, 0.25),
+                ..Default::default()
+            },
+        ));
+        world.boundaries.get_mut(id).unwrap().angular_velocity = Vec3::new(0.0, 3.0, 0.0);
+        let far = sph::sampling::box_surface(Vec3::splat(-0.1), Vec3::splat(0.1), d).unwrap();
+        let id = world.add_boundary(BoundarySet::new(
+            "far",
+            BoundaryMotion::Kinematic,
+            far,
+            Pose {
+                translation: Vec3::new(5.0, 0.0, 0.0),
+                ..Default::default()
+            },
+        ));
+        world.boundaries.get_mut(id).unwrap().angular_velocity = Vec3::new(1.0, 0.0, 0.0);
+    }
     for _ in 0..600 {
         world.step(0.002);
     }
@@ -73,7 +110,38 @@ fn steps_allocate_nothing_once_warm() {
         SolverSettings::WCSPH_DEFAULT,
         SolverSettings::MULLER_DEFAULT,
     ] {
-        let n = allocations_per_step(solver);
+        let n = allocations_per_step(solver, vec![]);
         assert_eq!(n, 0, "{}: {n} allocations in 50 warm steps", solver.name());
+    }
+    // kinematic boundaries: one placed and re-sorted every step, one left out
+    let n = allocations_per_step_in(dfsph(0.05, 0.1), vec![], true);
+    assert_eq!(
+        n, 0,
+        "kinematic boundaries: {n} allocations in 50 warm steps"
+    );
+    // every effect, with each of the two bulk viscosities (effect buffers are reused too)
+    let others = [
+        EffectKind::Xsph,
+        EffectKind::SurfaceTension,
+        EffectKind::VorticityConfinement,
+        EffectKind::BoundaryFriction,
+    ]
+    .map(EffectSpec::typical);
+    for viscosity in [
+        EffectSpec::ImplicitViscosity {
+            kinematic_viscosity: 0.05,
+            boundary_viscosity: 0.01,
+            tolerance: 1.0e-3,
+            max_iterations: 100,
+        },
+        EffectSpec::typical(EffectKind::Viscosity),
+    ] {
+        let mut effects = vec![viscosity];
+        effects.extend(others);
+        let n = allocations_per_step(dfsph(0.05, 0.1), effects);
+        assert_eq!(
+            n, 0,
+            "{viscosity:?} and all effects: {n} allocations in 50 warm steps"
+        );
     }
 }

@@ -1,5 +1,5 @@
-//! The command line: `teapot [--scene teapot|box] [--particles N] [--solver S]
-//! [--screenshot PATH --frames N] [--record DIR [--frames N]]`.
+//! The command line: `teapot [--scene teapot|box] [--scene-file PATH] [--particles N]
+//! [--solver S] [--screenshot PATH --frames N] [--record DIR [--frames N]]`.
 
 use crate::scenes::SceneKind;
 use bevy_sph::SphSolver;
@@ -15,6 +15,9 @@ pub struct Options {
     pub particles: Option<usize>,
     /// Pressure solver instead of the scene's.
     pub solver: Option<SphSolver>,
+    /// A scene file (RON, as `assets/scenes/*.ron`) whose fluid, settings and effects replace
+    /// the scene's.
+    pub scene_file: Option<PathBuf>,
     /// Render `frames` frames, save the window to this PNG and exit.
     pub screenshot: Option<PathBuf>,
     /// Write every frame to this directory as `frame_00000.png`, … (a PNG sequence).
@@ -29,6 +32,7 @@ impl Default for Options {
             scene: SceneKind::Teapot,
             particles: None,
             solver: None,
+            scene_file: None,
             screenshot: None,
             record: None,
             frames: None,
@@ -55,6 +59,8 @@ OPTIONS:
     --scene <teapot|box>    scene to open (default teapot)
     --particles <N>         particle budget (teapot default 8000)
     --solver <S>            muller2003 | wcsph | dfsph (default: the scene's)
+    --scene-file <PATH>     a scene file (RON) whose fluid, settings and effects replace the
+                            scene's (checked first: a bad file exits with code 2)
     --screenshot <PATH>     render --frames frames (default 240), save a PNG, exit
     --record <DIR>          save every frame as DIR/frame_00000.png… (with --frames: then exit)
     --frames <N>            frames to render before the screenshot / to record
@@ -130,6 +136,7 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError
                     ))
                 })?);
             }
+            "--scene-file" => o.scene_file = Some(PathBuf::from(value("--scene-file")?)),
             "--screenshot" => o.screenshot = Some(PathBuf::from(value("--screenshot")?)),
             "--record" => o.record = Some(PathBuf::from(value("--record")?)),
             "--frames" => {
@@ -183,6 +190,8 @@ mod tests {
         let o = parse(args("--record out --solver muller2003")).unwrap();
         assert_eq!(o.record, Some(PathBuf::from("out")));
         assert_eq!(o.solver, Some(SphSolver::Muller2003));
+        let o = parse(args("--scene-file assets/scenes/honey.ron")).unwrap();
+        assert_eq!(o.scene_file, Some(PathBuf::from("assets/scenes/honey.ron")));
     }
 
     #[test]
@@ -195,6 +204,7 @@ mod tests {
             ("--solver pcisph", "--solver"),
             ("--frames 0", "--frames"),
             ("--frames", "needs a value"),
+            ("--scene-file", "needs a value"),
             ("--fast", "unknown option"),
         ] {
             match parse(args(line)) {

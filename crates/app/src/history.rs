@@ -96,7 +96,7 @@ impl Plugin for HistoryPlugin {
     }
 }
 
-fn record(
+pub(crate) fn record(
     fluid: Res<FluidParticles>,
     stepping: Res<SphStepping>,
     real: Res<Time<Real>>,

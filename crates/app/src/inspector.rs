@@ -4,7 +4,9 @@
 //! applied, and the reason is shown in red until it is fixed. The particle radius is kept
 //! aside and applied by the next reset (R), which rebuilds the fluid at the new resolution.
 
+use crate::accuracy_panel::{self, AccuracyLog, MeasuredPresets};
 use crate::controls::{Action, KEYMAP, POINTER_HELP, UiState};
+use crate::effects_panel::{self, EffectsDraft, EffectsPanel};
 use crate::history::StepHistory;
 use crate::scenes::{ActiveScene, PendingRadius, SceneKind, SpoutEmitter};
 use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
@@ -28,6 +30,7 @@ pub struct InspectorPlugin;
 impl Plugin for InspectorPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<InspectorDraft>()
+            .init_resource::<EffectsDraft>()
             .add_systems(EguiPrimaryContextPass, (inspector, help_overlay, hint));
     }
 }
@@ -71,7 +74,8 @@ fn inspector(
     scene: Res<ActiveScene>,
     diagnostics: Res<DiagnosticsStore>,
     real: Res<Time<Real>>,
-    mut actions: MessageWriter<Action>,
+    (mut actions, mut effects): (MessageWriter<Action>, EffectsPanel),
+    (presets, accuracy): (Res<MeasuredPresets>, Res<AccuracyLog>),
 ) -> Result {
     if !ui_state.inspector {
         return Ok(());
@@ -84,10 +88,14 @@ fn inspector(
     }
     let mut d = draft.settings.clone().unwrap_or_else(|| settings.clone());
     let before = d.clone();
+    // a declared bulk viscosity replaces the settings' (which then does nothing)
+    let viscosity_declared = effects.effects.declares_bulk_viscosity();
 
     egui::Window::new("bevy_sph inspector")
         .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
         .default_width(310.0)
+        // as tall as the window allows, scrolling beyond it
+        .default_height(ctx.content_rect().height() - 16.0)
         .resizable(false)
         .vscroll(true)
         .show(ctx, |ui| {
@@ -122,6 +130,9 @@ fn inspector(
             // --- live figures
             ui.separator();
             live_figures(ui, &fluid, &history, &diagnostics, &real);
+
+            // --- accuracy against cost: measured presets, live tally (accuracy_panel.rs)
+            accuracy_panel::show(ui, &mut d, fluid.world().settings(), &presets, &accuracy);
 
             // --- solver
             egui::CollapsingHeader::new("Solver")
@@ -194,25 +205,33 @@ fn inspector(
                     }
                 });
 
+            // --- opt-in effects (effects_panel.rs)
+            effects_panel::show(ui, &mut effects, &fluid, scene.is_changed());
+
             egui::CollapsingHeader::new("Fluid").show(ui, |ui| {
-                egui::ComboBox::from_label("viscosity")
-                    .selected_text(format!("{:?}", d.viscosity))
-                    .show_ui(ui, |ui| {
-                        for v in [
-                            SphViscosity::None,
-                            SphViscosity::Standard,
-                            SphViscosity::MullerLaplacian,
-                        ] {
-                            ui.selectable_value(&mut d.viscosity, v, format!("{v:?}"));
-                        }
-                    });
-                number(
-                    ui,
-                    "kinematic viscosity ν (m²/s)",
-                    &mut d.kinematic_viscosity,
-                    1e-4,
-                    -1.0..=10.0,
-                );
+                ui.add_enabled_ui(!viscosity_declared, |ui| {
+                    egui::ComboBox::from_label("viscosity")
+                        .selected_text(format!("{:?}", d.viscosity))
+                        .show_ui(ui, |ui| {
+                            for v in [
+                                SphViscosity::None,
+                                SphViscosity::Standard,
+                                SphViscosity::MullerLaplacian,
+                            ] {
+                                ui.selectable_value(&mut d.viscosity, v, format!("{v:?}"));
+                            }
+                        });
+                    number(
+                        ui,
+                        "kinematic viscosity ν (m²/s)",
+                        &mut d.kinematic_viscosity,
+                        1e-4,
+                        -1.0..=10.0,
+                    );
+                });
+                if viscosity_declared {
+                    ui.label("viscosity: set by the Effects list (this one is not used)");
+                }
                 number(
                     ui,
                     "rest density ρ0 (kg/m³)",
@@ -434,10 +453,15 @@ fn live_figures(
         let budget = fluid.world().settings().max_particles;
         ui.label("particles");
         ui.label(format!(
-            "{} / {budget}  (+{} boundary)",
+            "{} / {budget}  (+{} boundary, {} near the water)",
             fluid.len(),
-            fluid.world().boundaries.particle_count()
-        ));
+            fluid.world().boundaries.particle_count(),
+            f.boundary_active
+        ))
+        .on_hover_text(
+            "boundary particles the neighbour search read in the last fixed step: those in \
+             grid cells next to fluid; the others cost nothing per step",
+        );
         ui.end_row();
         ui.label("substeps / frame");
         ui.label(format!(

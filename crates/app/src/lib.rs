@@ -12,13 +12,16 @@
 //! | [`controls`] | the key map and its actions |
 //! | [`camera`] | the orbit camera (mouse, W/S) |
 //! | [`inspector`] | the egui inspector and the help overlay |
+//! | [`effects_panel`] | the inspector's Effects section |
 //! | [`history`] | live figures: step history, real-time factor, cost |
 //! | [`capture`] | screenshots and PNG sequences |
 
+pub mod accuracy_panel;
 pub mod camera;
 pub mod capture;
 pub mod cli;
 pub mod controls;
+pub mod effects_panel;
 pub mod history;
 pub mod inspector;
 pub mod scenes;
@@ -49,6 +52,7 @@ impl Plugin for TeapotAppPlugin {
                 overrides: scenes::SceneOverrides {
                     particles: o.particles,
                     solver: o.solver,
+                    scene_file: o.scene_file.as_ref().map(|p| scene_file_asset_path(p)),
                 },
             })
             .add_plugins((
@@ -58,6 +62,7 @@ impl Plugin for TeapotAppPlugin {
                 controls::ControlsPlugin,
                 camera::CameraPlugin,
                 history::HistoryPlugin,
+                accuracy_panel::AccuracyPanelPlugin,
                 inspector::InspectorPlugin,
                 capture::CapturePlugin(capture::Capture {
                     screenshot: o.screenshot.clone(),
@@ -94,9 +99,32 @@ pub fn asset_dir() -> String {
     }
 }
 
+/// The asset source that holds the folder of `--scene-file`.
+pub const SCENE_FILE_SOURCE: &str = "scene_file";
+
+/// The asset path of a `--scene-file` (in the [`SCENE_FILE_SOURCE`] source, which is its
+/// folder: so it hot-reloads like any asset).
+pub fn scene_file_asset_path(path: &std::path::Path) -> String {
+    let name = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    format!("{SCENE_FILE_SOURCE}://{name}")
+}
+
 /// The app as `cargo run --release` starts it: a 1280 × 720 window and [`TeapotAppPlugin`].
 pub fn app(options: Options) -> App {
     let mut app = App::new();
+    if let Some(path) = &options.scene_file {
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
+        app.register_asset_source(
+            SCENE_FILE_SOURCE,
+            bevy::asset::io::AssetSourceBuilder::platform_default(&dir.to_string_lossy(), None),
+        );
+    }
     app.add_plugins(
         DefaultPlugins
             .set(WindowPlugin {

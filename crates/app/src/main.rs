@@ -12,6 +12,13 @@ fn main() -> std::process::ExitCode {
             return std::process::ExitCode::from(2);
         }
     };
+    // a scene file that would be refused stops the app before it opens a window
+    if let Some(path) = &options.scene_file
+        && let Err(e) = bevy_sph_app::scenes::check_scene_file(path)
+    {
+        eprintln!("teapot: --scene-file: {e}");
+        return std::process::ExitCode::from(2);
+    }
     match bevy_sph_app::app(options).run() {
         bevy::app::AppExit::Success => std::process::ExitCode::SUCCESS,
         bevy::app::AppExit::Error(code) => std::process::ExitCode::from(code.get()),

@@ -7,7 +7,7 @@ use bevy::prelude::*;
 use bevy::world_serialization::{WorldAssetRoot, WorldInstanceReady};
 use bevy_sph::core::emitter::FluidBlock;
 use bevy_sph::prelude::*;
-use bevy_sph::{SphTimeStep, SphViscosity};
+use bevy_sph::{SphEffect, SphSceneSystems, SphTimeStep, SphViscosity};
 
 /// Which scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Reflect)]
@@ -63,6 +63,22 @@ pub struct SceneOverrides {
     pub particles: Option<usize>,
     /// Pressure solver.
     pub solver: Option<SphSolver>,
+    /// A scene file (an asset path) whose fluid, settings and effects replace the scene's at
+    /// the first load and at every reset (R); opening a scene (1, 2) drops it.
+    pub scene_file: Option<String>,
+}
+
+/// The scene file of [`SceneOverrides::scene_file`], while it is in use.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct SceneFile(pub Option<Handle<SphSceneAsset>>);
+
+/// Checks a scene file before the app starts: reads, parses, validates and builds it.
+pub fn check_scene_file(path: &std::path::Path) -> Result<(), String> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
+    SphSceneAsset::from_ron(&text, &name)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 /// A particle radius chosen in the inspector, applied by the next reset.
@@ -120,10 +136,8 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             // 8000 particles of 5 mm fill about 0.75 of the 1.36 l cup
             particle_radius: 0.0025,
             max_particles: 8000,
-            // ν = 10⁻³ m²/s keeps the explicit-viscosity bound (0.1 (2r)²/ν = 2.5 ms) above
-            // the CFL step of the stream
-            kinematic_viscosity: 1.0e-3,
-            viscosity: SphViscosity::Standard,
+            // the viscosity is declared in `scene_effects`
+            viscosity: SphViscosity::None,
             solver: SphSolver::Dfsph,
             max_density_error_pct: 0.05,
             time_step: SphTimeStep::Cfl {
@@ -140,8 +154,8 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
         SceneKind::Box => SphSettings {
             particle_radius: 0.008,
             max_particles: 8000,
-            kinematic_viscosity: 2.0e-3,
-            viscosity: SphViscosity::Standard,
+            // the viscosity is declared in `scene_effects`
+            viscosity: SphViscosity::None,
             solver: SphSolver::Dfsph,
             max_density_error_pct: 0.05,
             time_step: SphTimeStep::Cfl {
@@ -154,6 +168,37 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             max_substeps: 40,
             ..default()
         },
+    }
+}
+
+/// The effects a scene declares, and no more (what is not declared costs nothing).
+pub fn scene_effects(kind: SceneKind) -> SphEffects {
+    match kind {
+        SceneKind::Teapot => SphEffects::new([
+            // ν = 10⁻³ m²/s keeps the explicit-viscosity bound (0.1 (2r)²/ν = 2.5 ms) above
+            // the CFL step of the stream
+            SphEffect::Viscosity {
+                model: SphViscosity::Standard,
+                kinematic_viscosity: 1.0e-3,
+            },
+            // water's σ (κ = 2.8 calibrated from drop oscillations, see
+            // sph::effects::surface_tension) and the adhesion of docs/effects.md: the stream
+            // holds together and wets the cup
+            SphEffect::SurfaceTension {
+                surface_tension: 0.0728,
+                adhesion: 0.5,
+            },
+            // the water slows along the cup wall instead of sliding; at ν_b = ν its step bound
+            // is the viscosity's, so the steps stay as long
+            SphEffect::BoundaryFriction {
+                kinematic_viscosity: 1.0e-3,
+            },
+        ]),
+        // the report's box: explicit viscosity only
+        SceneKind::Box => SphEffects::new([SphEffect::Viscosity {
+            model: SphViscosity::Standard,
+            kinematic_viscosity: 2.0e-3,
+        }]),
     }
 }
 
@@ -172,11 +217,12 @@ pub fn settings_for(kind: SceneKind, overrides: &SceneOverrides) -> SphSettings 
 /// Where the camera starts.
 pub fn camera_home(kind: SceneKind) -> CameraHome {
     match kind {
+        // from above the cup's rim, so the water in it shows while it fills
         SceneKind::Teapot => CameraHome {
-            focus: Vec3::new(-0.08, 0.88, 0.0),
-            distance: 0.78,
+            focus: Vec3::new(-0.06, 0.84, 0.0),
+            distance: 0.8,
             yaw: 0.3,
-            pitch: -0.36,
+            pitch: -0.62,
         },
         SceneKind::Box => CameraHome {
             focus: Vec3::new(0.0, -0.05, 0.0),
@@ -210,20 +256,34 @@ impl Plugin for ScenesPlugin {
         app.add_message::<LoadScene>()
             .insert_resource(self.overrides.clone())
             .init_resource::<PendingRadius>()
+            .init_resource::<SceneFile>()
             .insert_resource(settings)
+            .insert_resource(scene_effects(self.initial))
             .insert_resource(ActiveScene {
                 kind: self.initial,
                 loads: 0,
             })
             .add_observer(attach_spout_emitter);
         let initial = self.initial;
-        app.add_systems(Startup, move |mut w: MessageWriter<LoadScene>| {
-            w.write(LoadScene {
-                kind: initial,
-                keep_settings: false,
-            });
-        })
-        .add_systems(Update, load_scene);
+        let file = self.overrides.scene_file.clone();
+        app.add_systems(
+            Startup,
+            move |mut w: MessageWriter<LoadScene>,
+                  assets: Option<Res<AssetServer>>,
+                  mut scene_file: ResMut<SceneFile>| {
+                if let (Some(path), Some(assets)) = (&file, assets) {
+                    scene_file.0 = Some(assets.load::<SphSceneAsset>(path.clone()));
+                }
+                w.write(LoadScene {
+                    kind: initial,
+                    keep_settings: false,
+                });
+            },
+        )
+        .add_systems(
+            Update,
+            (load_scene.before(SphSceneSystems), report_scene_files).chain(),
+        );
     }
 }
 
@@ -236,6 +296,7 @@ fn load_scene(
     overrides: Res<SceneOverrides>,
     mut pending_radius: ResMut<PendingRadius>,
     mut active: ResMut<ActiveScene>,
+    (mut scene_file, mut apply_file): (ResMut<SceneFile>, MessageWriter<LoadSphScene>),
     assets: Res<AssetServer>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
@@ -274,6 +335,8 @@ fn load_scene(
         commands.insert_resource(settings);
     }
     commands.insert_resource(gravity);
+    // a load or a reset restores the scene's declared effects
+    commands.insert_resource(scene_effects(request.kind));
     active.kind = request.kind;
     active.loads += 1;
     match request.kind {
@@ -282,6 +345,29 @@ fn load_scene(
     }
     spawn_lights(&mut commands, request.kind);
     info!("teapot: scene {} loaded", request.kind.name());
+    // the scene file replaces the fluid at the first load and at a reset
+    if active.loads > 1 && !request.keep_settings {
+        scene_file.0 = None;
+    }
+    if let Some(handle) = &scene_file.0 {
+        apply_file.write(LoadSphScene(handle.clone()));
+    }
+}
+
+/// Logs applied scene files (and makes the inspector re-read the settings), prints refused
+/// ones.
+fn report_scene_files(
+    mut loaded: MessageReader<SphSceneLoaded>,
+    mut failed: MessageReader<SphSceneFailed>,
+    mut active: ResMut<ActiveScene>,
+) {
+    for l in loaded.read() {
+        info!("teapot: scene file {} ({} particles)", l.path, l.particles);
+        active.set_changed();
+    }
+    for f in failed.read() {
+        eprintln!("teapot: scene file refused, the scene stays: {}", f.error);
+    }
 }
 
 fn gltf(assets: &AssetServer, path: &'static str) -> WorldAssetRoot {
@@ -449,10 +535,57 @@ mod tests {
             let o = SceneOverrides {
                 particles: Some(123),
                 solver: Some(SphSolver::Wcsph),
+                scene_file: None,
             };
             let s = settings_for(k, &o);
             assert_eq!((s.max_particles, s.solver), (123, SphSolver::Wcsph));
         }
+    }
+
+    #[test]
+    fn scenes_declare_only_what_they_need() {
+        use bevy_sph::core::effects::EffectKind;
+        let kinds =
+            |k| -> Vec<EffectKind> { scene_effects(k).0.iter().map(|e| e.kind()).collect() };
+        assert_eq!(kinds(SceneKind::Box), vec![EffectKind::Viscosity]);
+        assert_eq!(
+            kinds(SceneKind::Teapot),
+            vec![
+                EffectKind::Viscosity,
+                EffectKind::SurfaceTension,
+                EffectKind::BoundaryFriction
+            ]
+        );
+        for k in [SceneKind::Teapot, SceneKind::Box] {
+            let effects = scene_effects(k);
+            effects.validate().expect("valid");
+            assert!(
+                effects.0.iter().all(|e| e.is_active()),
+                "{k:?}: nothing declared off"
+            );
+            // the declared viscosity is the only one: the settings' is off
+            let mut world = bevy_sph::core::world::FluidWorld::new(
+                scene_settings(k).to_core(SphGravity::default().0),
+            )
+            .unwrap();
+            assert_eq!(world.base_viscosity(), None);
+            world.set_effects(effects.to_core()).unwrap();
+            assert_eq!(world.effects().len(), effects.0.len());
+        }
+        // the teapot's wall friction does not shorten the steps below the viscosity's bound
+        let mut world = bevy_sph::core::world::FluidWorld::new(
+            scene_settings(SceneKind::Teapot).to_core(SphGravity::default().0),
+        )
+        .unwrap();
+        world
+            .set_effects(vec![scene_effects(SceneKind::Teapot).0[0].to_core()])
+            .unwrap();
+        let viscosity_only = world.step_limits(0.4).viscous;
+        world
+            .set_effects(scene_effects(SceneKind::Teapot).to_core())
+            .unwrap();
+        assert_eq!(world.step_limits(0.4).viscous, viscosity_only);
+        assert!((viscosity_only - 2.5e-3).abs() < 1e-6, "{viscosity_only}");
     }
 
     #[test]

@@ -168,6 +168,16 @@ pub struct SphColliderBody {
     last_pose: Option<(Vec3, Quat)>,
 }
 
+impl SphColliderBody {
+    /// Forgets the boundary set (the world was replaced): the next fixed step samples the
+    /// collider into the new world.
+    pub(crate) fn rebuild(&mut self) {
+        self.boundary = None;
+        self.particles = 0;
+        self.built = None;
+    }
+}
+
 /// Builds colliders for the meshes of a glTF scene once it has spawned.
 ///
 /// Put it on the entity that holds the scene's [`WorldAssetRoot`]. When the scene instance is
@@ -473,7 +483,7 @@ pub(crate) fn sync_colliders(
 ) {
     let dt = time.delta_secs();
     let spacing = fluid.world().settings().spacing();
-    let world = fluid.world_mut();
+    let (world, scene_colliders, _) = fluid.world_and_scene();
     for entity in removed.read() {
         if let Ok(body) = orphans.get_mut(entity) {
             if let Some(id) = body.boundary {
@@ -482,7 +492,9 @@ pub(crate) fn sync_colliders(
             commands.entity(entity).remove::<SphColliderBody>();
         }
     }
+    // the scene file's analytic colliders, then the entities'
     world.colliders.clear();
+    world.colliders.extend_from_slice(scene_colliders);
     for (entity, collider, transform, name, mesh3d, body) in &mut colliders {
         let (scale, rotation, translation) = transform.to_scale_rotation_translation();
         let mut body = match body {

@@ -1,8 +1,15 @@
-//! Bevy diagnostics of the fluid: particle count, step time, substeps, density error.
+//! Bevy diagnostics of the fluid: particle count, step time, substeps, density error, and the
+//! time of each opt-in effect that runs.
 
 use crate::fluid::FluidParticles;
-use bevy::diagnostic::{Diagnostic, DiagnosticPath, Diagnostics, RegisterDiagnostic};
+use bevy::diagnostic::{
+    Diagnostic, DiagnosticMeasurement, DiagnosticPath, Diagnostics, DiagnosticsStore,
+    RegisterDiagnostic,
+};
+use bevy::platform::time::Instant;
 use bevy::prelude::*;
+use sph::effects::{EFFECT_KINDS, Effect, EffectKind};
+use sph::world::FluidWorld;
 
 /// Fluid particles.
 pub const PARTICLES: DiagnosticPath = DiagnosticPath::const_new("sph/particles");
@@ -16,6 +23,36 @@ pub const DENSITY_ERROR_PCT: DiagnosticPath = DiagnosticPath::const_new("sph/den
 pub const PRESSURE_ITERATIONS: DiagnosticPath =
     DiagnosticPath::const_new("sph/pressure_iterations");
 
+/// Wall time of each opt-in effect in the last fixed step (ms), in the order of
+/// [`EffectKind::ALL`]; see [`effect_ms`]. Only the effects that run are measured: the others
+/// have no value.
+pub static EFFECT_MS: [DiagnosticPath; EFFECT_KINDS] = [
+    DiagnosticPath::const_new("sph/effects/viscosity_ms"),
+    DiagnosticPath::const_new("sph/effects/implicit_viscosity_ms"),
+    DiagnosticPath::const_new("sph/effects/xsph_ms"),
+    DiagnosticPath::const_new("sph/effects/surface_tension_ms"),
+    DiagnosticPath::const_new("sph/effects/vorticity_confinement_ms"),
+    DiagnosticPath::const_new("sph/effects/boundary_friction_ms"),
+];
+/// Bytes held in effect buffers (KiB).
+pub const EFFECT_BUFFERS_KB: DiagnosticPath = DiagnosticPath::const_new("sph/effects/buffers_kb");
+
+/// The diagnostic of effect `kind`'s time per fixed step (ms).
+pub fn effect_ms(kind: EffectKind) -> &'static DiagnosticPath {
+    &EFFECT_MS[kind.index()]
+}
+
+/// True if effect `kind` runs in `world`: declared with a non-zero coefficient, or, for
+/// [`EffectKind::Viscosity`], the settings' viscosity in force.
+pub fn effect_runs(world: &FluidWorld, kind: EffectKind) -> bool {
+    world
+        .effects()
+        .iter()
+        .any(|e| e.kind() == kind && e.is_active())
+        || (kind == EffectKind::Viscosity
+            && world.base_viscosity().is_some_and(|v| v.accelerates()))
+}
+
 /// Registers the fluid diagnostics and records them after every fixed step.
 pub struct SphDiagnosticsPlugin;
 
@@ -27,7 +64,11 @@ impl Plugin for SphDiagnosticsPlugin {
             SUBSTEPS,
             DENSITY_ERROR_PCT,
             PRESSURE_ITERATIONS,
-        ] {
+            EFFECT_BUFFERS_KB,
+        ]
+        .into_iter()
+        .chain(EFFECT_MS.iter().cloned())
+        {
             app.register_diagnostic(Diagnostic::new(path));
         }
     }
@@ -43,4 +84,38 @@ pub(crate) fn record_diagnostics(fluid: Res<FluidParticles>, mut diagnostics: Di
         f.last.density_error_avg as f64 * 100.0
     });
     diagnostics.add_measurement(&PRESSURE_ITERATIONS, || f.pressure_iterations as f64);
+}
+
+/// Writes the time of every effect that runs, and clears the history of those that do not
+/// (so a removed effect shows no value).
+pub(crate) fn record_effect_diagnostics(
+    fluid: Res<FluidParticles>,
+    mut store: ResMut<DiagnosticsStore>,
+) {
+    let world = fluid.world();
+    let times = &fluid.last_frame().times;
+    let now = Instant::now();
+    for kind in EffectKind::ALL {
+        let Some(d) = store.get_mut(effect_ms(kind)) else {
+            continue;
+        };
+        if effect_runs(world, kind) {
+            if d.is_enabled {
+                d.add_measurement(DiagnosticMeasurement {
+                    time: now,
+                    value: times.effect(kind),
+                });
+            }
+        } else if d.history_len() > 0 {
+            d.clear_history();
+        }
+    }
+    if let Some(d) = store.get_mut(&EFFECT_BUFFERS_KB)
+        && d.is_enabled
+    {
+        d.add_measurement(DiagnosticMeasurement {
+            time: now,
+            value: world.effect_memory_bytes() as f64 / 1024.0,
+        });
+    }
 }

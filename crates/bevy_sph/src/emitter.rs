@@ -84,13 +84,14 @@ pub(crate) fn sync_emitters(
     }
 }
 
-/// Rebuilds the core's kill volumes from the [`FluidKillVolume`] entities.
+/// Rebuilds the core's kill volumes: the scene file's, then the [`FluidKillVolume`] entities'.
 pub(crate) fn sync_kill_volumes(
     mut fluid: ResMut<FluidParticles>,
     volumes: Query<(&FluidKillVolume, &GlobalTransform)>,
 ) {
-    let world = fluid.world_mut();
+    let (world, _, scene_kill_volumes) = fluid.world_and_scene();
     world.kill_volumes.clear();
+    world.kill_volumes.extend_from_slice(scene_kill_volumes);
     for (v, t) in &volumes {
         let (scale, _, centre) = t.to_scale_rotation_translation();
         let half = v.half_extents * scale.abs();

@@ -9,8 +9,8 @@
 //!
 //! | plugin | what it does |
 //! | --- | --- |
-//! | [`SphPlugin`] | settings, the fluid resource, the systems in [`SphSystems`] (schedule injectable, default [`FixedUpdate`](bevy::app::FixedUpdate)), pause and single step |
-//! | [`SphDiagnosticsPlugin`] | particle count, step time, substeps, density error in Bevy's `DiagnosticsStore` |
+//! | [`SphPlugin`] | settings, effects, the fluid resource, the systems in [`SphSystems`] (schedule injectable, default [`FixedUpdate`](bevy::app::FixedUpdate)), pause and single step; scene files with `AssetPlugin` |
+//! | [`SphDiagnosticsPlugin`] | particle count, step time, substeps, density error, time per effect in Bevy's `DiagnosticsStore` |
 //! | `SphRenderPlugin` (feature `render`) | every particle in one instanced draw, coloured by speed, density or pressure |
 //!
 //! | component / resource | meaning |
@@ -20,6 +20,8 @@
 //! | [`FluidEmitter`] | a nozzle at the entity's transform, pouring along its forward axis |
 //! | [`FluidKillVolume`] | removes the particles that enter it |
 //! | [`SphSettings`], [`SphGravity`], [`SphStepping`] | numerics, gravity, pause / single step |
+//! | [`SphEffects`] | the opt-in effects the fluid runs (viscosity, XSPH, surface tension and adhesion, vorticity confinement, boundary friction) |
+//! | [`SphSceneAsset`], [`LoadSphScene`] | a scene file (RON) through the `AssetServer`, and the message that applies it |
 //!
 //! ## Quick start
 //!
@@ -203,6 +205,77 @@
 //! }
 //! ```
 //!
+//! ## Effects
+//!
+//! Pressure and gravity always act; everything else is opt-in, and what is not declared costs
+//! nothing (no pass over the particles, no buffer, no system). [`SphEffects`] lists the effects
+//! ([`SphEffect`], the `Reflect` mirror of the core's
+//! [`EffectSpec`](crate::core::effects::EffectSpec)); declare them with
+//! [`SphPlugin::with_effect`] or edit the resource at run time: changes apply at the next fixed
+//! step, a list that does not validate is refused whole (the effects in force stay, the reason
+//! is in [`FluidParticles::effects_error`]). At most one bulk viscosity (`Viscosity` or
+//! `ImplicitViscosity`) may be declared, and one that is replaces the settings' `viscosity`
+//! (which is shorthand for a `Viscosity` effect). Each effect's time per fixed step is in
+//! `last_frame().times.effect_ms` and, for the effects that run, in the diagnostic
+//! [`diagnostics::effect_ms`]; `world().effect_memory_bytes()` is what their buffers hold.
+//!
+//! ```
+//! use bevy::prelude::*;
+//! use bevy_sph::core::effects::EffectKind;
+//! use bevy_sph::{SphEffect, SphViscosity, prelude::*};
+//!
+//! let plugin = SphPlugin::default()
+//!     .with_effect(SphEffect::Viscosity { model: SphViscosity::Standard, kinematic_viscosity: 1e-3 })
+//!     .with_effect(SphEffect::SurfaceTension { surface_tension: 0.0728, adhesion: 0.5 });
+//! let mut app = App::new();
+//! app.add_plugins((MinimalPlugins, plugin));
+//! app.update();
+//! let world = app.world().resource::<FluidParticles>().world();
+//! assert_eq!(world.effects().len(), 2);
+//! assert_eq!(world.base_viscosity(), None, "the declared viscosity replaces the settings'");
+//!
+//! // at run time: stronger adhesion, and no surface tension at all
+//! fn wetter(mut effects: ResMut<SphEffects>) {
+//!     effects.set(SphEffect::SurfaceTension { surface_tension: 0.0728, adhesion: 2.0 });
+//! }
+//! fn dry(mut effects: ResMut<SphEffects>, fluid: Res<FluidParticles>) {
+//!     effects.remove(EffectKind::SurfaceTension);
+//!     if let Some(why) = fluid.effects_error() {
+//!         warn!("effects refused: {why}");
+//!     }
+//! }
+//! ```
+//!
+//! ## Scene files
+//!
+//! With `AssetPlugin`, a scene file (the core's [`Scene`](crate::core::scene::Scene) in RON,
+//! as in `assets/scenes/*.ron`) loads as an [`SphSceneAsset`]; the loader parses it, checks
+//! every field and builds its world off the main thread. [`LoadSphScene`] replaces the fluid by
+//! the file's once it has loaded: particles, settings, gravity, effects, boundaries, colliders,
+//! emitters and kill volumes (collider, emitter and kill-volume entities stay). A file that is
+//! refused (malformed, or a negative radius, a zero density, a NaN, a billion particles) changes
+//! nothing: [`SphSceneFailed`] and [`FluidParticles::scene_error`] name the file and the field.
+//! A reloaded file is applied again if it is valid; a broken edit keeps the last good scene.
+//!
+//! ```no_run
+//! use bevy::prelude::*;
+//! use bevy_sph::prelude::*;
+//!
+//! fn open(assets: Res<AssetServer>, mut load: MessageWriter<LoadSphScene>) {
+//!     load.write(LoadSphScene(assets.load::<SphSceneAsset>("scenes/honey.ron")));
+//! }
+//! fn report(mut failed: MessageReader<SphSceneFailed>) {
+//!     for f in failed.read() {
+//!         error!("{}", f.error); // "scenes/honey.ron: `settings.particle_radius`: …"
+//!     }
+//! }
+//! App::new()
+//!     .add_plugins((DefaultPlugins, SphPlugins))
+//!     .add_systems(Startup, open)
+//!     .add_systems(Update, report)
+//!     .run();
+//! ```
+//!
 //! ## Stepping and scheduling
 //!
 //! [`SphStepping`] pauses the fluid ([`SphStepping::toggle`]) and takes single fixed steps
@@ -311,11 +384,13 @@
 
 pub mod collider;
 pub mod diagnostics;
+pub mod effects;
 pub mod emitter;
 pub mod fluid;
 mod plugin;
 #[cfg(feature = "render")]
 pub mod render;
+pub mod scene_file;
 pub mod settings;
 
 pub use collider::{
@@ -323,11 +398,16 @@ pub use collider::{
     SphColliderHierarchyFailed, SphColliderShape, SphCollidersReady,
 };
 pub use diagnostics::SphDiagnosticsPlugin;
+pub use effects::{SphEffect, SphEffects};
 pub use emitter::{FluidEmitter, FluidKillVolume};
 pub use fluid::FluidParticles;
 pub use plugin::{SphPlugin, SphPlugins, SphSystems};
 #[cfg(feature = "render")]
 pub use render::{ParticleColorMode, SphRenderPlugin, SphRenderSettings};
+pub use scene_file::{
+    LoadSphScene, SphSceneAsset, SphSceneError, SphSceneFailed, SphSceneFile, SphSceneLoaded,
+    SphSceneSystems,
+};
 pub use settings::{
     SphGravity, SphKernel, SphSettings, SphSolver, SphStepping, SphTimeStep, SphViscosity,
 };
@@ -339,9 +419,10 @@ pub use sph as core;
 pub mod prelude {
     pub use crate::{
         ColliderMotion, ColliderRepresentation, FluidEmitter, FluidKillVolume, FluidParticles,
-        SphCollider, SphColliderHierarchy, SphColliderHierarchyFailed, SphColliderShape,
-        SphCollidersReady, SphGravity, SphPlugin, SphPlugins, SphSettings, SphSolver, SphStepping,
-        SphSystems,
+        LoadSphScene, SphCollider, SphColliderHierarchy, SphColliderHierarchyFailed,
+        SphColliderShape, SphCollidersReady, SphEffect, SphEffects, SphGravity, SphPlugin,
+        SphPlugins, SphSceneAsset, SphSceneFailed, SphSceneLoaded, SphSettings, SphSolver,
+        SphStepping, SphSystems,
     };
     #[cfg(feature = "render")]
     pub use crate::{ParticleColorMode, SphRenderPlugin, SphRenderSettings};

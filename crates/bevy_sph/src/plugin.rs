@@ -4,9 +4,14 @@ use crate::collider::{
     SphColliderHierarchyFailed, SphCollidersReady, build_hierarchy_colliders, sync_colliders,
     watch_hierarchy_loads,
 };
-use crate::diagnostics::{SphDiagnosticsPlugin, record_diagnostics};
+use crate::diagnostics::{SphDiagnosticsPlugin, record_diagnostics, record_effect_diagnostics};
+use crate::effects::{SphEffect, SphEffects, apply_effects};
 use crate::emitter::{sync_emitters, sync_kill_volumes};
 use crate::fluid::FluidParticles;
+use crate::scene_file::{
+    LoadSphScene, SphSceneAsset, SphSceneFailed, SphSceneFile, SphSceneLoaded, SphSceneLoader,
+    SphSceneSystems, apply_scene_files,
+};
 use crate::settings::{SphGravity, SphSettings, SphStepping};
 use bevy::app::PluginGroupBuilder;
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
@@ -15,7 +20,8 @@ use bevy::prelude::*;
 /// The phases of a fixed step, chained in this order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SphSystems {
-    /// Settings, collider transforms and shapes → core boundary sets and analytic colliders.
+    /// Settings, effects ([`SphEffects`]), collider transforms and shapes → core boundary sets
+    /// and analytic colliders.
     SyncColliders,
     /// Emitter and kill-volume components → core emitters and kill volumes.
     Emit,
@@ -25,10 +31,12 @@ pub enum SphSystems {
     Writeback,
 }
 
-/// The fluid simulation: settings, the [`FluidParticles`] resource and the systems of a step.
+/// The fluid simulation: settings, effects, the [`FluidParticles`] resource, the systems of a
+/// step and, with `AssetPlugin`, scene files ([`SphSceneAsset`]).
 #[derive(Debug, Clone)]
 pub struct SphPlugin {
     schedule: InternedScheduleLabel,
+    effects: Option<SphEffects>,
 }
 
 impl Default for SphPlugin {
@@ -43,7 +51,24 @@ impl SphPlugin {
     pub fn new(schedule: impl ScheduleLabel) -> Self {
         Self {
             schedule: schedule.intern(),
+            effects: None,
         }
+    }
+
+    /// Declares the effects the fluid runs (see [`SphEffects`]); they replace an
+    /// [`SphEffects`] resource inserted before the plugin. Without this, and without such a
+    /// resource, no effect runs.
+    pub fn with_effects(mut self, effects: impl IntoIterator<Item = impl Into<SphEffect>>) -> Self {
+        self.effects = Some(SphEffects::new(effects.into_iter().map(Into::into)));
+        self
+    }
+
+    /// Declares one more effect (replacing one of the same kind).
+    pub fn with_effect(mut self, effect: impl Into<SphEffect>) -> Self {
+        self.effects
+            .get_or_insert_with(SphEffects::default)
+            .set(effect.into());
+        self
     }
 }
 
@@ -56,11 +81,16 @@ impl Plugin for SphPlugin {
             .register_type::<crate::SphColliderHierarchy>()
             .register_type::<crate::FluidEmitter>()
             .register_type::<crate::FluidKillVolume>()
+            .register_type::<SphEffects>()
             .init_resource::<SphSettings>()
             .init_resource::<SphGravity>()
             .init_resource::<SphStepping>()
             .add_message::<SphCollidersReady>()
             .add_message::<SphColliderHierarchyFailed>()
+            .add_message::<LoadSphScene>()
+            .add_message::<SphSceneLoaded>()
+            .add_message::<SphSceneFailed>()
+            .init_resource::<SphSceneFile>()
             .add_observer(build_hierarchy_colliders)
             .add_systems(Update, watch_hierarchy_loads);
         // The fluid is made from the settings present now; settings inserted later are applied
@@ -75,6 +105,21 @@ impl Plugin for SphPlugin {
             });
             app.insert_resource(fluid);
         }
+        match &self.effects {
+            Some(effects) => {
+                app.insert_resource(effects.clone());
+            }
+            None => {
+                app.init_resource::<SphEffects>();
+            }
+        }
+        // declared effects run from the first step (a refused list is reported by
+        // `apply_effects` at the first fixed step)
+        let effects = app.world().resource::<SphEffects>().to_core();
+        let mut fluid = app.world_mut().resource_mut::<FluidParticles>();
+        if fluid.world().effects().is_empty() {
+            let _ = fluid.world_mut().set_effects(effects);
+        }
         app.configure_sets(
             self.schedule,
             (
@@ -88,7 +133,7 @@ impl Plugin for SphPlugin {
         app.add_systems(
             self.schedule,
             (
-                (apply_settings, sync_colliders)
+                (apply_settings, apply_effects, sync_colliders)
                     .chain()
                     .in_set(SphSystems::SyncColliders),
                 (sync_emitters, sync_kill_volumes).in_set(SphSystems::Emit),
@@ -97,10 +142,19 @@ impl Plugin for SphPlugin {
         );
         app.add_systems(
             self.schedule,
-            record_diagnostics
+            (record_diagnostics, record_effect_diagnostics)
                 .run_if(resource_exists::<bevy::diagnostic::DiagnosticsStore>)
                 .in_set(SphSystems::Writeback),
         );
+    }
+
+    fn finish(&self, app: &mut App) {
+        // scene files need the asset server (absent in a bare MinimalPlugins app)
+        if app.world().contains_resource::<AssetServer>() {
+            app.init_asset::<SphSceneAsset>()
+                .init_asset_loader::<SphSceneLoader>()
+                .add_systems(Update, apply_scene_files.in_set(SphSceneSystems));
+        }
     }
 }
 

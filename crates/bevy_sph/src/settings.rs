@@ -43,6 +43,26 @@ pub enum SphViscosity {
     MullerLaplacian,
 }
 
+impl From<SphViscosity> for ViscosityModel {
+    fn from(v: SphViscosity) -> Self {
+        match v {
+            SphViscosity::None => ViscosityModel::None,
+            SphViscosity::Standard => ViscosityModel::Standard,
+            SphViscosity::MullerLaplacian => ViscosityModel::MullerLaplacian,
+        }
+    }
+}
+
+impl From<ViscosityModel> for SphViscosity {
+    fn from(v: ViscosityModel) -> Self {
+        match v {
+            ViscosityModel::None => SphViscosity::None,
+            ViscosityModel::Standard => SphViscosity::Standard,
+            ViscosityModel::MullerLaplacian => SphViscosity::MullerLaplacian,
+        }
+    }
+}
+
 /// How the step size inside a fixed step is chosen.
 #[derive(Reflect, Debug, Clone, Copy, PartialEq)]
 pub enum SphTimeStep {
@@ -291,6 +311,18 @@ impl SphSettings {
         }
     }
 
+    /// Makes `solver` the chosen solver (with its parameters) and `time_step` the substep
+    /// control, keeping everything else, including the other solvers' parameters: how a
+    /// measured preset ([`sph::presets::Preset`]) is applied.
+    pub fn set_numerics(&mut self, solver: SolverSettings, time_step: TimeStepMode) {
+        self.absorb(solver);
+        self.time_step = SphSettings::from_core(&SimulationSettings {
+            time_step,
+            ..Default::default()
+        })
+        .time_step;
+    }
+
     /// Checks these settings (with the given gravity) without applying them.
     pub fn validate(&self, gravity: Vec3) -> Result<(), SettingsError> {
         self.to_core(gravity).validate()
@@ -369,5 +401,23 @@ mod tests {
             (s.gas_constant, s.stiffness, s.exponent),
             (1000.0, 50_000.0, 7.0)
         );
+    }
+
+    #[test]
+    fn numerics_are_replaced_and_the_rest_is_kept() {
+        let mut s = SphSettings {
+            gas_constant: 123.0,
+            particle_radius: 0.004,
+            ..Default::default()
+        };
+        let solver = SolverSettings::Wcsph {
+            stiffness: 2.0e4,
+            exponent: 7.0,
+        };
+        let step = TimeStepMode::Fixed { dt: 2.5e-4 };
+        s.set_numerics(solver, step);
+        let core = s.to_core(Vec3::NEG_Y);
+        assert_eq!((core.solver, core.time_step), (solver, step));
+        assert_eq!((s.gas_constant, s.particle_radius), (123.0, 0.004));
     }
 }

@@ -74,6 +74,8 @@ pub struct BoundarySet {
     pub angular_velocity: Vec3,
     local: Vec<Vec3>,
     volume: Vec<f32>,
+    /// Largest distance of a particle from the local origin (m).
+    reach: f32,
 }
 
 impl BoundarySet {
@@ -91,6 +93,7 @@ impl BoundarySet {
             linear_velocity: Vec3::ZERO,
             angular_velocity: Vec3::ZERO,
             volume: vec![0.0; local.len()],
+            reach: local.iter().map(|p| p.length()).fold(0.0f32, f32::max),
             local,
         }
     }
@@ -130,34 +133,96 @@ impl BoundarySet {
         if self.motion == BoundaryMotion::Static {
             return 0.0;
         }
-        let reach = self.local.iter().map(|p| p.length()).fold(0.0f32, f32::max);
-        self.linear_velocity.length() + self.angular_velocity.length() * reach
+        self.linear_velocity.length() + self.angular_velocity.length() * self.reach
+    }
+
+    /// True if no particle of the set is within `h` of the box `[lo, hi]` (conservatively:
+    /// the ball around the pose's origin that holds every particle is `h` away from the box
+    /// or farther). An empty box (`lo > hi`) is far from everything.
+    pub fn is_far_from(&self, lo: Vec3, hi: Vec3, h: f32) -> bool {
+        let t = self.pose.translation;
+        let gap = (lo - t).max(t - hi).max(Vec3::ZERO).length();
+        // 1e-4 h: the rounding of the pose, the box and the distance, with room to spare
+        gap > self.reach + h * (1.0 + 1.0e-4)
     }
 }
 
 /// All boundary sets, and their particles merged into cell-sorted arrays for the solvers.
-#[derive(Debug, Default, Clone)]
+///
+/// The merged arrays hold the static particles first (`..static_len()`, sorted by cell, with
+/// [`Boundaries::grid`] over them), then the particles of the kinematic sets that are placed
+/// this step (`static_len()..`, sorted by cell, with [`Boundaries::kinematic_grid`] over
+/// them). Work on boundary particles is done only where the fluid needs it:
+///
+/// - the static part is built once, and again only when a set is added or removed, a static
+///   set is changed through [`Boundaries::get_mut`], or the kernel changes: a moving kinematic
+///   set does not re-sort the static ones;
+/// - a kinematic set that is farther than the support radius from the fluid's bounding box is
+///   left out of the arrays ([`Boundaries::prepare_near`]): no fluid particle can see it, so
+///   leaving it out changes no sum. Its pose still moves; it is placed again in the step in
+///   which it comes near;
+/// - the neighbour search reads only the boundary cells next to cells that hold fluid, so a
+///   static particle far from the fluid costs no time per step at all
+///   ([`crate::stats::StepStats::boundary_active`] counts those that are read).
+///
+/// [`Boundaries::set_culling`] turns the first two off (every set placed, everything re-sorted
+/// whenever anything moved, as before culling): the results are the same, bit for bit.
+#[derive(Debug, Clone)]
 pub struct Boundaries {
     sets: Vec<Option<BoundarySet>>,
-    /// World positions of all boundary particles, sorted by grid cell.
+    /// World positions of the placed boundary particles: static ones, then kinematic ones,
+    /// each part sorted by grid cell.
     pub position: Vec<Vec3>,
     /// World velocities, same order.
     pub velocity: Vec<Vec3>,
     /// Akinci volumes Ψ_b (m³), same order.
     pub volume: Vec<f32>,
-    /// Grid over `position`.
+    /// Grid over the static particles `position[..static_len()]`.
     pub grid: CellGrid,
+    /// Grid over the placed kinematic particles `position[static_len()..]` (its indices count
+    /// from `static_len()`).
+    pub kinematic_grid: CellGrid,
+    static_len: usize,
+    /// Per set slot: the motion it had and whether it was placed at the last prepare.
+    placed: Vec<Option<(BoundaryMotion, bool)>>,
     volumes_for: Option<(u32, f32)>,
-    layout_dirty: bool,
+    static_dirty: bool,
+    kinematic_dirty: bool,
+    culling: bool,
     scratch_order: Vec<u32>,
     scratch_pos: Vec<Vec3>,
+    scratch_vol: Vec<f32>,
+    scratch_placed: Vec<Option<(BoundaryMotion, bool)>>,
+}
+
+impl Default for Boundaries {
+    fn default() -> Self {
+        Self {
+            sets: Vec::new(),
+            position: Vec::new(),
+            velocity: Vec::new(),
+            volume: Vec::new(),
+            grid: CellGrid::default(),
+            kinematic_grid: CellGrid::default(),
+            static_len: 0,
+            placed: Vec::new(),
+            volumes_for: None,
+            static_dirty: true,
+            kinematic_dirty: true,
+            culling: true,
+            scratch_order: Vec::new(),
+            scratch_pos: Vec::new(),
+            scratch_vol: Vec::new(),
+            scratch_placed: Vec::new(),
+        }
+    }
 }
 
 impl Boundaries {
     /// Adds a set; returns its handle.
     pub fn add(&mut self, set: BoundarySet) -> BoundaryId {
         self.volumes_for = None;
-        self.layout_dirty = true;
+        self.static_dirty = true;
         if let Some(slot) = self.sets.iter().position(Option::is_none) {
             self.sets[slot] = Some(set);
             BoundaryId(slot as u32)
@@ -172,7 +237,7 @@ impl Boundaries {
         let out = self.sets.get_mut(id.0 as usize).and_then(Option::take);
         if out.is_some() {
             self.volumes_for = None;
-            self.layout_dirty = true;
+            self.static_dirty = true;
         }
         out
     }
@@ -183,10 +248,15 @@ impl Boundaries {
     }
 
     /// Mutable access to a set (its pose and velocity may be changed; the merged arrays are
-    /// refreshed at the next step).
+    /// refreshed at the next step: the kinematic part, and the static part too if the set is
+    /// static or its motion is changed).
     pub fn get_mut(&mut self, id: BoundaryId) -> Option<&mut BoundarySet> {
-        self.layout_dirty = true;
-        self.sets.get_mut(id.0 as usize).and_then(Option::as_mut)
+        let set = self.sets.get_mut(id.0 as usize).and_then(Option::as_mut)?;
+        self.kinematic_dirty = true;
+        if set.motion == BoundaryMotion::Static {
+            self.static_dirty = true;
+        }
+        Some(set)
     }
 
     /// Iterates over the sets and their handles.
@@ -197,15 +267,35 @@ impl Boundaries {
             .filter_map(|(i, s)| s.as_ref().map(|s| (BoundaryId(i as u32), s)))
     }
 
-    /// Number of boundary particles over all sets.
+    /// Number of boundary particles over all sets (placed or not).
     pub fn particle_count(&self) -> usize {
         self.iter().map(|(_, s)| s.len()).sum()
+    }
+
+    /// Number of static particles at the start of the merged arrays.
+    pub fn static_len(&self) -> usize {
+        self.static_len
     }
 
     /// True if there are kinematic sets (their particles move every step).
     pub fn has_kinematic(&self) -> bool {
         self.iter()
             .any(|(_, s)| s.motion == BoundaryMotion::Kinematic)
+    }
+
+    /// Turns culling on (the default) or off. Off, every kinematic set is placed in every step
+    /// and every change re-sorts all sets, static ones included (the cost before culling):
+    /// for comparisons and benchmarks; the results are the same.
+    pub fn set_culling(&mut self, on: bool) {
+        if on != self.culling {
+            self.culling = on;
+            self.kinematic_dirty = true;
+        }
+    }
+
+    /// True if culling is on (see [`Boundaries::set_culling`]).
+    pub fn culling(&self) -> bool {
+        self.culling
     }
 
     /// Fastest boundary particle speed.
@@ -220,48 +310,136 @@ impl Boundaries {
                 && (s.linear_velocity != Vec3::ZERO || s.angular_velocity != Vec3::ZERO)
             {
                 s.advance(dt);
-                self.layout_dirty = true;
+                self.kinematic_dirty = true;
             }
         }
     }
 
-    /// Makes the merged arrays current for kernel `kernel_tag` with support radius `h`:
-    /// recomputes the volumes if the sets or the kernel changed, and re-sorts the particles if
-    /// anything moved. Returns true if the arrays were rebuilt.
+    /// Makes the merged arrays current for kernel `kernel_tag` with support radius `h`, with
+    /// every set placed (see [`Boundaries::prepare_near`]). Returns true if the arrays were
+    /// rebuilt.
     pub fn prepare<K: Kernel>(&mut self, kernel: &K, kernel_tag: u32) -> bool {
+        self.prepare_near(kernel, kernel_tag, None) > 0
+    }
+
+    /// Makes the merged arrays current for kernel `kernel_tag` with support radius `h`:
+    /// recomputes the volumes if the sets or the kernel changed, re-sorts the static particles
+    /// if a static set changed, and re-places the kinematic sets if one moved. With
+    /// `fluid = Some((lo, hi))` (the fluid's bounding box; empty if there is no fluid) and
+    /// culling on, kinematic sets farther than `h` from the box are left out: no fluid
+    /// particle in the box can see them. Returns how many particles were placed and sorted
+    /// (0 if the arrays were current).
+    pub fn prepare_near<K: Kernel>(
+        &mut self,
+        kernel: &K,
+        kernel_tag: u32,
+        fluid: Option<(Vec3, Vec3)>,
+    ) -> usize {
         let h = kernel.support_radius();
+        // a set's motion changed through get_mut: its volumes are grouped anew
+        let motion_changed = self.placed.len() != self.sets.len()
+            || self
+                .sets
+                .iter()
+                .zip(&self.placed)
+                .any(|(s, p)| s.as_ref().map(|s| s.motion) != p.map(|p| p.0));
+        if motion_changed {
+            self.volumes_for = None;
+        }
         if self.volumes_for != Some((kernel_tag, h)) {
             self.compute_volumes(kernel);
             self.volumes_for = Some((kernel_tag, h));
-            self.layout_dirty = true;
+            self.static_dirty = true;
         }
-        if !self.layout_dirty {
-            return false;
-        }
-        self.layout_dirty = false;
-        if self.grid.cell_size() != h {
+        if self.grid.cell_size() != h || self.kinematic_grid.cell_size() != h {
             self.grid.set_cell_size(h);
+            self.kinematic_grid.set_cell_size(h);
+            self.static_dirty = true;
         }
-        self.position.clear();
-        self.velocity.clear();
-        self.volume.clear();
-        for s in self.sets.iter().flatten() {
-            for (p, v) in s.local.iter().zip(&s.volume) {
-                let x = s.pose.apply(*p);
-                self.position.push(x);
-                self.velocity.push(s.velocity_at(x));
-                self.volume.push(*v);
+        if !self.culling && self.kinematic_dirty {
+            // the cost before culling: any change re-sorted every set
+            self.static_dirty = true;
+        }
+        // which sets are placed this step
+        let mut wanted = std::mem::take(&mut self.scratch_placed);
+        wanted.clear();
+        wanted.extend(self.sets.iter().map(|s| {
+            s.as_ref().map(|s| {
+                let far = match (s.motion, fluid) {
+                    (BoundaryMotion::Kinematic, Some((lo, hi))) if self.culling => {
+                        s.is_far_from(lo, hi, h)
+                    }
+                    _ => false,
+                };
+                (s.motion, !far)
+            })
+        }));
+        let placement_changed = wanted != self.placed;
+        std::mem::swap(&mut wanted, &mut self.placed);
+        self.scratch_placed = wanted;
+        let mut placed = 0;
+        if self.static_dirty {
+            self.static_dirty = false;
+            self.kinematic_dirty = true;
+            self.position.clear();
+            self.velocity.clear();
+            self.volume.clear();
+            for s in self.sets.iter().flatten() {
+                if s.motion == BoundaryMotion::Static {
+                    push_set(s, &mut self.position, &mut self.velocity, &mut self.volume);
+                }
             }
+            self.static_len = self.position.len();
+            placed += self.sort_section(false);
         }
+        if self.kinematic_dirty || placement_changed {
+            self.kinematic_dirty = false;
+            self.position.truncate(self.static_len);
+            self.velocity.truncate(self.static_len);
+            self.volume.truncate(self.static_len);
+            for (s, p) in self.sets.iter().zip(&self.placed) {
+                if let (Some(s), Some((BoundaryMotion::Kinematic, true))) = (s, p) {
+                    push_set(s, &mut self.position, &mut self.velocity, &mut self.volume);
+                }
+            }
+            placed += self.sort_section(true);
+        }
+        placed
+    }
+
+    /// Sorts the static part (`kinematic = false`) or the kinematic part of the merged arrays
+    /// by cell and builds its grid; returns its length.
+    fn sort_section(&mut self, kinematic: bool) -> usize {
+        let range = if kinematic {
+            self.static_len..self.position.len()
+        } else {
+            0..self.static_len
+        };
+        let grid = if kinematic {
+            &mut self.kinematic_grid
+        } else {
+            &mut self.grid
+        };
         let mut order = std::mem::take(&mut self.scratch_order);
-        self.grid.sort_order(&self.position, &mut order);
-        permute(&mut self.position, &order, &mut self.scratch_pos);
-        permute(&mut self.velocity, &order, &mut self.scratch_pos);
-        let mut vol: Vec<f32> = order.iter().map(|&i| self.volume[i as usize]).collect();
-        std::mem::swap(&mut vol, &mut self.volume);
-        self.grid.build_sorted(&self.position);
+        grid.sort_order(&self.position[range.clone()], &mut order);
+        permute(
+            &mut self.position[range.clone()],
+            &order,
+            &mut self.scratch_pos,
+        );
+        permute(
+            &mut self.velocity[range.clone()],
+            &order,
+            &mut self.scratch_pos,
+        );
+        permute(
+            &mut self.volume[range.clone()],
+            &order,
+            &mut self.scratch_vol,
+        );
+        grid.build_sorted(&self.position[range.clone()]);
         self.scratch_order = order;
-        true
+        range.len()
     }
 
     fn compute_volumes<K: Kernel>(&mut self, kernel: &K) {
@@ -293,10 +471,26 @@ impl Boundaries {
     }
 }
 
-fn permute(data: &mut Vec<Vec3>, order: &[u32], scratch: &mut Vec<Vec3>) {
+/// Appends the world positions, velocities and volumes of a set's particles.
+fn push_set(
+    s: &BoundarySet,
+    position: &mut Vec<Vec3>,
+    velocity: &mut Vec<Vec3>,
+    volume: &mut Vec<f32>,
+) {
+    for (p, v) in s.local.iter().zip(&s.volume) {
+        let x = s.pose.apply(*p);
+        position.push(x);
+        velocity.push(s.velocity_at(x));
+        volume.push(*v);
+    }
+}
+
+/// Puts `data` in `order` (new index k holds old index `order[k]`) through `scratch`.
+fn permute<T: Copy>(data: &mut [T], order: &[u32], scratch: &mut Vec<T>) {
     scratch.clear();
     scratch.extend(order.iter().map(|&i| data[i as usize]));
-    std::mem::swap(data, scratch);
+    data.copy_from_slice(scratch);
 }
 
 /// Akinci 2012 volumes Ψ_b = 1 / Σ_b' W(x_b − x_b') (self term included) of a point set.
@@ -377,5 +571,61 @@ mod tests {
         assert!(b.position.iter().all(|p| (p.y - 0.5).abs() < 1e-6));
         assert!(b.velocity.iter().all(|v| (*v - Vec3::Y).length() < 1e-6));
         assert!(!b.prepare(&k, 0), "nothing moved: no rebuild");
+    }
+
+    #[test]
+    fn far_kinematic_sets_are_left_out_and_static_ones_are_not_resorted() {
+        let h = 0.1;
+        let k = CubicSpline::new(h);
+        let mut b = Boundaries::default();
+        let floor: Vec<Vec3> = (0..100)
+            .map(|i| Vec3::new((i % 10) as f32 * 0.05, 0.0, (i / 10) as f32 * 0.05))
+            .collect();
+        b.add(BoundarySet::new(
+            "floor",
+            BoundaryMotion::Static,
+            floor,
+            Pose::default(),
+        ));
+        // a cube of half size 0.1 (reach √3 · 0.1) 1 m to the right of the fluid box
+        let cube: Vec<Vec3> = (0..27)
+            .map(|i| Vec3::new((i % 3) as f32, (i / 3 % 3) as f32, (i / 9) as f32) * 0.1 - 0.1)
+            .collect();
+        let id = b.add(BoundarySet::new(
+            "cube",
+            BoundaryMotion::Kinematic,
+            cube,
+            Pose {
+                translation: Vec3::new(1.5, 0.1, 0.0),
+                ..Default::default()
+            },
+        ));
+        let fluid = Some((Vec3::ZERO, Vec3::new(0.5, 0.3, 0.5)));
+        assert_eq!(b.prepare_near(&k, 0, fluid), 100, "the floor only");
+        assert_eq!(b.position.len(), 100);
+        assert_eq!(b.particle_count(), 127);
+        // moving, still far: nothing to do
+        b.get_mut(id).unwrap().linear_velocity = Vec3::new(-1.0, 0.0, 0.0);
+        b.advance_kinematic(0.5);
+        assert_eq!(b.prepare_near(&k, 0, fluid), 0);
+        // reach + h = 0.273: 0.3 from the box it is still left out; inside it, it is placed,
+        // and only the cube is (the floor is not re-sorted)
+        b.advance_kinematic(0.2);
+        assert_eq!(b.prepare_near(&k, 0, fluid), 0);
+        b.advance_kinematic(0.5);
+        assert_eq!(b.prepare_near(&k, 0, fluid), 27);
+        assert_eq!(b.static_len(), 100);
+        assert_eq!(b.position.len(), 127);
+        assert!(b.position[100..].iter().all(|p| (p.x - 0.3).abs() < 0.11));
+        // with no fluid it is left out again
+        let none = Some((Vec3::INFINITY, Vec3::NEG_INFINITY));
+        assert_eq!(b.prepare_near(&k, 0, none), 0);
+        assert_eq!(b.position.len(), 100);
+        // culling off: every set placed, and a move re-sorts them all
+        b.set_culling(false);
+        assert_eq!(b.prepare_near(&k, 0, none), 127);
+        b.advance_kinematic(0.1);
+        assert_eq!(b.prepare_near(&k, 0, none), 127);
+        assert_eq!(b.prepare_near(&k, 0, none), 0, "nothing moved");
     }
 }

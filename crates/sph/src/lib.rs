@@ -13,8 +13,10 @@
 //! | analytic colliders (plane, box, sphere, cylinder, cup) | [`collider`] |
 //! | emitters, lattice fills, kill volumes | [`emitter`] |
 //! | fixed and CFL-adaptive stepping | [`world::FluidWorld::advance`] |
+//! | opt-in effects: viscosity (explicit, implicit), XSPH, surface tension and adhesion, vorticity confinement, boundary friction | [`effects`] |
 //! | per-step statistics | [`stats`] |
 //! | scene description (serde) | [`scene`] |
+//! | measured solver presets (game, balanced, accurate) | [`presets`] |
 //!
 //! ```
 //! use sph::prelude::*;
@@ -29,11 +31,14 @@
 
 pub mod boundary;
 pub mod collider;
+pub mod effects;
 pub mod emitter;
 pub mod grid;
+pub mod guards;
 pub mod kernel;
 pub mod neighbors;
 pub mod particles;
+pub mod presets;
 pub mod sampling;
 pub mod scene;
 pub mod settings;
@@ -46,7 +51,9 @@ pub mod world;
 pub mod prelude {
     pub use crate::boundary::{BoundaryId, BoundaryMotion, BoundarySet, Pose};
     pub use crate::collider::{Collider, ColliderMode, ColliderShape};
+    pub use crate::effects::{EffectKind, EffectSpec};
     pub use crate::emitter::{FluidBlock, KillVolume, NozzleEmitter};
+    pub use crate::guards::StepGuards;
     pub use crate::kernel::KernelKind;
     pub use crate::scene::{Scene, SceneError};
     pub use crate::settings::{

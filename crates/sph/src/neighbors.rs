@@ -11,6 +11,7 @@ use crate::grid::{CellGrid, cell_of};
 use crate::kernel::Kernel;
 use glam::Vec3;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per chunk of the neighbour lists.
 pub const CHUNK: usize = 256;
@@ -54,6 +55,8 @@ pub struct NeighborChunk {
     boundary_start: Vec<u32>,
     boundary: Vec<Neighbor>,
     candidates: Vec<u32>,
+    /// Boundary particles in the cells this chunk read first in the current build.
+    boundary_read: usize,
 }
 
 impl NeighborChunk {
@@ -76,6 +79,37 @@ pub struct NeighborLists {
     chunks: Vec<NeighborChunk>,
     active: usize,
     particles: usize,
+    read: ReadStamps,
+    boundary_active: usize,
+}
+
+/// For each boundary cell, indexed by its first particle: the build that last read it.
+/// A clone starts afresh (every cell unread).
+#[derive(Debug, Default)]
+struct ReadStamps {
+    stamps: Vec<AtomicU32>,
+    build: u32,
+}
+
+impl Clone for ReadStamps {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl ReadStamps {
+    /// Starts a build over `len` boundary particles; returns the stamps and this build's mark.
+    fn begin(&mut self, len: usize) -> (&[AtomicU32], u32) {
+        self.build = self.build.wrapping_add(1);
+        if self.build == 0 {
+            self.stamps.iter_mut().for_each(|s| *s.get_mut() = 0);
+            self.build = 1;
+        }
+        if self.stamps.len() < len {
+            self.stamps.resize_with(len, AtomicU32::default);
+        }
+        (&self.stamps[..len], self.build)
+    }
 }
 
 /// What the build computes per particle besides the lists.
@@ -107,6 +141,12 @@ impl NeighborLists {
     /// Boundary neighbours of particle `i`.
     pub fn boundary(&self, i: usize) -> &[Neighbor] {
         self.chunks[i / CHUNK].boundary(i % CHUNK)
+    }
+
+    /// Boundary particles the last build read: those in the grid cells in or next to a cell
+    /// that holds fluid (the other boundary particles cost it nothing).
+    pub fn boundary_active(&self) -> usize {
+        self.boundary_active
     }
 
     /// Total number of fluid–fluid entries (each pair counted twice).
@@ -147,7 +187,10 @@ impl NeighborLists {
         let b_pos = &boundary.position;
         let b_vol = &boundary.volume;
         let b_grid = &boundary.grid;
+        let k_grid = &boundary.kinematic_grid;
+        let k_offset = boundary.static_len() as u32;
         let has_boundary = !b_pos.is_empty();
+        let (read, build) = self.read.begin(b_pos.len());
         let DensityFields {
             density,
             factor,
@@ -161,6 +204,7 @@ impl NeighborLists {
             .enumerate()
             .for_each(|(ci, (((chunk, density), factor), count))| {
                 let first = ci * CHUNK;
+                chunk.boundary_read = 0;
                 chunk.fluid.clear();
                 chunk.fluid_start.clear();
                 chunk.boundary.clear();
@@ -168,7 +212,9 @@ impl NeighborLists {
                 chunk.fluid_start.push(0);
                 chunk.boundary_start.push(0);
                 let mut fluid_cells = [(0u32, 0u32); 27];
-                let mut boundary_cells = [(0u32, 0u32); 27];
+                // static cells, then kinematic cells
+                let mut boundary_cells = [(0u32, 0u32); 54];
+                let mut kinematic_cells = [(0u32, 0u32); 27];
                 let (mut nf, mut nb) = (0, 0);
                 let mut last_key = u64::MAX;
                 for local in 0..density.len() {
@@ -179,11 +225,24 @@ impl NeighborLists {
                         last_key = key;
                         let c = cell_of(xi, inv_cell);
                         nf = grid.neighborhood(c, &mut fluid_cells);
-                        nb = if has_boundary {
-                            b_grid.neighborhood(c, &mut boundary_cells)
-                        } else {
-                            0
-                        };
+                        nb = 0;
+                        if has_boundary {
+                            let first: &mut [(u32, u32); 27] =
+                                (&mut boundary_cells[..27]).try_into().expect("27 of 54");
+                            nb = b_grid.neighborhood(c, first);
+                            let nk = k_grid.neighborhood(c, &mut kinematic_cells);
+                            for (to, &(a, b)) in
+                                boundary_cells[nb..].iter_mut().zip(&kinematic_cells[..nk])
+                            {
+                                *to = (a + k_offset, b + k_offset);
+                            }
+                            nb += nk;
+                            for &(a, b) in &boundary_cells[..nb] {
+                                if read[a as usize].swap(build, Ordering::Relaxed) != build {
+                                    chunk.boundary_read += (b - a) as usize;
+                                }
+                            }
+                        }
                     }
                     let mut rho = w0 * volume;
                     let mut grad_sum = Vec3::ZERO;
@@ -264,6 +323,10 @@ impl NeighborLists {
                     };
                 }
             });
+        self.boundary_active = self.chunks[..self.active]
+            .iter()
+            .map(|c| c.boundary_read)
+            .sum();
     }
 
     /// Runs `f(i, fluid_neighbors, boundary_neighbors, &mut out[i])` for every particle in
@@ -329,6 +392,7 @@ mod tests {
     use super::*;
     use crate::boundary::{BoundaryMotion, BoundarySet, Pose};
     use crate::kernel::CubicSpline;
+    use glam::Quat;
 
     /// Tiny deterministic generator (xorshift64*).
     struct Rng(u64);
@@ -344,9 +408,12 @@ mod tests {
         }
     }
 
+    /// Lists for `points` with a static set `boundary_pts` and kinematic sets `kinematic`
+    /// (local points and pose).
     fn lists_for(
         points: &mut Vec<Vec3>,
         boundary_pts: Vec<Vec3>,
+        kinematic: Vec<(Vec<Vec3>, Pose)>,
         h: f32,
     ) -> (NeighborLists, Boundaries, Vec<f32>) {
         let k = CubicSpline::new(h);
@@ -361,7 +428,20 @@ mod tests {
                 Pose::default(),
             ));
         }
-        b.prepare(&k, 0);
+        for (local, pose) in kinematic {
+            b.add(BoundarySet::new(
+                "k",
+                BoundaryMotion::Kinematic,
+                local,
+                pose,
+            ));
+        }
+        let (lo, hi) = points
+            .iter()
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            });
+        b.prepare_near(&k, 0, Some((lo, hi)));
         let n = points.len();
         let (mut d, mut f, mut c) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
         let mut lists = NeighborLists::default();
@@ -396,7 +476,46 @@ mod tests {
         pts.push(Vec3::new(5000.05, -3000.0, 12.0));
         pts.push(Vec3::new(-7.0, 1e4, -2.0));
         let bpts: Vec<Vec3> = (0..800).map(|_| rng.vec(0.8) - Vec3::splat(0.2)).collect();
-        let (lists, b, _) = lists_for(&mut pts, bpts, h);
+        // kinematic sets: one turned and moved into the cloud, one far from every point (left
+        // out), one next to the far-out points
+        let turned = Pose {
+            translation: Vec3::new(0.2, 0.1, 0.3),
+            rotation: Quat::from_rotation_y(0.7) * Quat::from_rotation_x(-0.3),
+        };
+        let far = Pose {
+            translation: Vec3::new(-50.0, 3.0, 8.0),
+            ..Default::default()
+        };
+        let by_the_far_points = Pose {
+            translation: Vec3::new(5000.0, -3000.05, 12.0),
+            ..Default::default()
+        };
+        let kinematic = vec![
+            (
+                (0..400).map(|_| rng.vec(0.5) - Vec3::splat(0.25)).collect(),
+                turned,
+            ),
+            ((0..300).map(|_| rng.vec(0.5)).collect(), far),
+            ((0..50).map(|_| rng.vec(0.1)).collect(), by_the_far_points),
+        ];
+        let (lists, b, _) = lists_for(&mut pts, bpts, kinematic, h);
+        assert_eq!(
+            b.position.len(),
+            800 + 400 + 50,
+            "only the far kinematic set is left out"
+        );
+        assert_eq!(b.static_len(), 800);
+        // the particles read: those in the cells in or next to a cell with fluid
+        let cell = |p: Vec3| crate::grid::cell_of(p, 1.0 / h);
+        let near = b
+            .position
+            .iter()
+            .filter(|q| {
+                let c = cell(**q);
+                pts.iter().any(|p| (cell(*p) - c).abs().max_element() <= 1)
+            })
+            .count();
+        assert_eq!(lists.boundary_active(), near);
         let mut total = 0;
         for i in 0..pts.len() {
             let mut got: Vec<u32> = lists.fluid(i).iter().map(|n| n.index).collect();

@@ -6,6 +6,9 @@
 //! error, not a silent default), and [`Scene::validate`] names the first bad field by its path,
 //! e.g. `fluid_blocks[1].max`.
 //!
+//! Opt-in effects (viscosity models, XSPH, surface tension and adhesion, vorticity confinement,
+//! boundary friction) are declared in [`Scene::effects`]; see [`EffectSpec`].
+//!
 //! ```
 //! use sph::prelude::*;
 //! let scene = Scene {
@@ -20,7 +23,9 @@
 
 use crate::boundary::{BoundaryMotion, BoundarySet, Pose};
 use crate::collider::Collider;
+use crate::effects::EffectSpec;
 use crate::emitter::{FluidBlock, KillVolume, NozzleEmitter};
+use crate::guards::StepGuards;
 use crate::sampling::{self, SamplingError};
 use crate::settings::{SettingsError, SimulationSettings};
 use crate::world::FluidWorld;
@@ -209,6 +214,13 @@ pub struct Scene {
     pub emitters: Vec<NozzleEmitter>,
     /// Kill volumes.
     pub kill_volumes: Vec<KillVolume>,
+    /// Opt-in effects (viscosity, XSPH, surface tension and adhesion, vorticity confinement,
+    /// boundary friction); none by default. See [`EffectSpec`].
+    pub effects: Vec<EffectSpec>,
+    /// Guards on the state of a step (see [`crate::guards`]): e.g.
+    /// `guards: (max_separation_speed: 2.0)` for a scene that spawns fluid into a collider.
+    /// Off by default.
+    pub guards: StepGuards,
 }
 
 impl Default for Scene {
@@ -223,6 +235,8 @@ impl Default for Scene {
             colliders: Vec::new(),
             emitters: Vec::new(),
             kill_volumes: Vec::new(),
+            effects: Vec::new(),
+            guards: StepGuards::default(),
         }
     }
 }
@@ -234,6 +248,9 @@ impl Scene {
         self.settings
             .validate()
             .map_err(|e| SceneError::from_settings("settings.", e))?;
+        self.guards
+            .validate("guards.")
+            .map_err(|e| SceneError::from_settings("", e))?;
         if !(self.duration.is_finite() && self.duration >= 0.0 && self.duration <= 1.0e5) {
             return Err(SceneError::new(
                 "duration",
@@ -269,10 +286,16 @@ impl Scene {
             if !(b.pose.translation.is_finite() && b.pose.rotation.is_finite()) {
                 return Err(SceneError::new(format!("{field}.pose"), "must be finite"));
             }
-            if !(b.linear_velocity.is_finite() && b.angular_velocity.is_finite()) {
+            if !b.linear_velocity.is_finite() {
                 return Err(SceneError::new(
                     format!("{field}.linear_velocity"),
-                    "velocities must be finite",
+                    "must be finite",
+                ));
+            }
+            if !b.angular_velocity.is_finite() {
+                return Err(SceneError::new(
+                    format!("{field}.angular_velocity"),
+                    "must be finite",
                 ));
             }
             if let Some(s) = b.spacing
@@ -298,8 +321,10 @@ impl Scene {
             }
         }
         for (i, c) in self.colliders.iter().enumerate() {
-            c.validate()
-                .map_err(|e| SceneError::new(format!("colliders[{i}]"), e.to_string()))?;
+            c.validate().map_err(|e| {
+                let crate::collider::ColliderError::Invalid { field, .. } = &e;
+                SceneError::new(format!("colliders[{i}].{field}"), e.to_string())
+            })?;
         }
         for (i, e) in self.emitters.iter().enumerate() {
             e.validate(&format!("emitters[{i}]"))
@@ -310,6 +335,8 @@ impl Scene {
                 .validate(&format!("kill_volumes[{i}].region"))
                 .map_err(|e| SceneError::from_settings("", e))?;
         }
+        crate::effects::validate_list(&self.effects, "effects")
+            .map_err(|e| SceneError::from_settings("", e))?;
         Ok(())
     }
 
@@ -324,7 +351,7 @@ impl Scene {
             let points = b
                 .shape
                 .sample(b.spacing.unwrap_or(default_spacing))
-                .map_err(|e| SceneError::new(format!("boundaries[{i}].shape"), e.to_string()))?;
+                .map_err(|e| SceneError::new(sampling_field(i, &e), e.to_string()))?;
             let name = if b.name.is_empty() {
                 format!("boundary {i}")
             } else {
@@ -345,7 +372,26 @@ impl Scene {
             world.add_emitter(*e);
         }
         world.kill_volumes.extend(self.kill_volumes.iter().copied());
+        world
+            .set_effects(self.effects.clone())
+            .map_err(|e| SceneError::from_settings("", e))?;
+        world.guards = self.guards;
         Ok(world)
+    }
+}
+
+/// Path of the field a sampling error of boundary `i` is about: the shape's parameter, a
+/// triangle of a mesh, the boundary's spacing, or the shape as a whole (too many points).
+fn sampling_field(i: usize, e: &SamplingError) -> String {
+    match e {
+        SamplingError::InvalidParameter { name, .. } if *name == "spacing" => {
+            format!("boundaries[{i}].spacing")
+        }
+        SamplingError::InvalidParameter { name, .. } => format!("boundaries[{i}].shape.{name}"),
+        SamplingError::NonFiniteTriangle { index } => {
+            format!("boundaries[{i}].shape.triangles[{index}]")
+        }
+        SamplingError::TooManyPoints { .. } => format!("boundaries[{i}].shape"),
     }
 }
 
@@ -393,7 +439,7 @@ mod tests {
         assert_eq!(field_of(&s), "emitters[0].speed");
         let mut s = Scene::default();
         s.colliders.push(Collider::sphere(Vec3::NAN, 1.0));
-        assert_eq!(field_of(&s), "colliders[0]");
+        assert_eq!(field_of(&s), "colliders[0].position");
         let mut s = Scene::default();
         s.kill_volumes.push(KillVolume {
             region: Aabb::new(Vec3::ONE, Vec3::ONE),
@@ -416,6 +462,20 @@ mod tests {
     }
 
     #[test]
+    fn scenes_opt_in_to_the_separation_guard() {
+        let scene: Scene = ron::from_str("(guards: (max_separation_speed: 2.0))").unwrap();
+        assert_eq!(scene.build().unwrap().guards.max_separation_speed, 2.0);
+        let world = Scene::default().build().unwrap();
+        assert!(!world.guards.limits_separation(), "off by default");
+        for bad in ["-1.0", "0.0", "NaN"] {
+            let scene: Scene =
+                ron::from_str(&format!("(guards: (max_separation_speed: {bad}))")).unwrap();
+            let e = scene.validate().unwrap_err();
+            assert_eq!(e.field, "guards.max_separation_speed", "{bad}: {e}");
+        }
+    }
+
+    #[test]
     fn sampling_errors_name_the_boundary() {
         let mut s = Scene::default();
         s.boundaries.push(BoundarySpec {
@@ -431,7 +491,7 @@ mod tests {
             spacing: None,
         });
         let e = s.build().unwrap_err();
-        assert_eq!(e.field, "boundaries[0].shape");
+        assert_eq!(e.field, "boundaries[0].shape.radius");
         assert!(e.message.contains("radius"), "{e}");
     }
 

@@ -1,5 +1,6 @@
 //! Per-step statistics: what the step did, what it cost, and what it had to guard against.
 
+use crate::effects::{EFFECT_KINDS, EffectKind};
 use serde::{Deserialize, Serialize};
 
 /// Wall time of each phase of a step, in milliseconds.
@@ -11,12 +12,17 @@ pub struct PhaseTimes {
     pub neighbors_ms: f64,
     /// DFSPH divergence solve.
     pub divergence_ms: f64,
-    /// Gravity and viscosity.
+    /// Gravity, viscosity and the other opt-in effects (see `effect_ms`).
     pub non_pressure_ms: f64,
     /// Pressure solve or pressure forces.
     pub pressure_ms: f64,
     /// Position update and analytic colliders.
     pub integrate_ms: f64,
+    /// Wall time of each opt-in effect, indexed by [`EffectKind::index`]: a breakdown of
+    /// `non_pressure_ms` (not added again by [`PhaseTimes::total_ms`]). Zero for effects
+    /// that did not run.
+    #[serde(default)]
+    pub effect_ms: [f64; EFFECT_KINDS],
 }
 
 impl PhaseTimes {
@@ -38,6 +44,14 @@ impl PhaseTimes {
         self.non_pressure_ms += o.non_pressure_ms;
         self.pressure_ms += o.pressure_ms;
         self.integrate_ms += o.integrate_ms;
+        for (a, b) in self.effect_ms.iter_mut().zip(&o.effect_ms) {
+            *a += b;
+        }
+    }
+
+    /// Wall time of effect `kind` (ms).
+    pub fn effect(&self, kind: EffectKind) -> f64 {
+        self.effect_ms[kind.index()]
     }
 }
 
@@ -50,8 +64,19 @@ pub struct StepStats {
     pub dt: f32,
     /// Fluid particles during the step.
     pub fluid_particles: usize,
-    /// Boundary particles.
+    /// Boundary particles, over all sets.
     pub boundary_particles: usize,
+    /// Boundary particles the neighbour search read: those in the grid cells in or next to
+    /// a cell that holds fluid. The others cost no time in the step (see
+    /// [`crate::boundary::Boundaries`]); in a scene with a large collider and a little water
+    /// this is a small part of `boundary_particles`.
+    #[serde(default)]
+    pub boundary_active: usize,
+    /// Boundary particles placed and sorted by cell in the step: a kinematic set near the
+    /// fluid that moved, or every set after one was added, removed or changed; 0 when the
+    /// arrays were current (static scenes after their first step).
+    #[serde(default)]
+    pub boundary_placed: usize,
     /// Mean compression max(ρ/ρ0 − 1, 0) over the fluid at the start of the step (fraction).
     pub density_error_avg: f32,
     /// Largest ρ/ρ0 − 1 of any particle at the start of the step (fraction).
@@ -60,6 +85,9 @@ pub struct StepStats {
     pub pressure_iterations: u32,
     /// Divergence iterations.
     pub divergence_iterations: u32,
+    /// Iterations of the implicit viscosity solve (0 without it).
+    #[serde(default)]
+    pub viscosity_iterations: u32,
     /// Mean compression the density solve predicted when it stopped (fraction).
     pub solver_density_error: f32,
     /// True if the density solve stopped at its iteration cap before its tolerance.
@@ -78,6 +106,10 @@ pub struct StepStats {
     pub non_finite: usize,
     /// Particles that touched an analytic collider.
     pub collider_contacts: usize,
+    /// Particles whose speed the pressure solve would have raised above the separation
+    /// speed, scaled back to it (see [`crate::guards::StepGuards::max_separation_speed`]).
+    #[serde(default)]
+    pub pressure_clamped: usize,
     /// Mean number of neighbours per particle.
     pub mean_neighbors: f32,
     /// Phase times.
@@ -93,7 +125,9 @@ pub struct FrameStats {
     pub simulated: f64,
     /// Simulated time that was requested but dropped because `max_substeps` was reached (s).
     pub dropped: f64,
-    /// Substeps whose size the CFL condition wanted below dt_min (clamped to dt_min).
+    /// Substeps whose size the CFL condition wanted below dt_min (clamped to dt_min), and
+    /// fixed steps that needed more than [`crate::world::MAX_FIXED_SPLIT`] parts (split into that many, each
+    /// still beyond the bound): substeps taken larger than the stability bounds allow.
     pub cfl_clamped: u32,
     /// Fixed steps that were split because a particle would have moved more than its diameter.
     pub fixed_step_splits: u32,
@@ -106,10 +140,34 @@ pub struct FrameStats {
     pub dt_max: f32,
     /// Particles quarantined for non-finite values, over all substeps.
     pub non_finite: usize,
+    /// Velocities the separation-speed guard scaled back, over all substeps (see
+    /// [`StepStats::pressure_clamped`]).
+    #[serde(default)]
+    pub pressure_clamped: usize,
     /// Particles removed by kill volumes or the domain, over all substeps.
     pub removed: usize,
     /// Sum of pressure iterations over the substeps.
     pub pressure_iterations: u32,
+    /// Substeps whose density or divergence solve stopped at its iteration cap before its
+    /// tolerance (DFSPH; see [`StepStats::pressure_hit_max_iterations`]).
+    pub solver_capped: u32,
+    /// Largest mean compression of any substep (fraction; see
+    /// [`StepStats::density_error_avg`]).
+    pub density_error_avg_peak: f32,
+    /// Largest single-particle compression of any substep (fraction; see
+    /// [`StepStats::density_error_max`]).
+    pub density_error_max_peak: f32,
+    /// Largest fluid speed at the end of any substep (m/s).
+    pub max_speed: f32,
+    /// Particles emitted, over all substeps.
+    pub emitted: usize,
+    /// Largest [`StepStats::boundary_active`] of any substep.
+    #[serde(default)]
+    pub boundary_active: usize,
+    /// Boundary particles placed and sorted, over all substeps
+    /// ([`StepStats::boundary_placed`]).
+    #[serde(default)]
+    pub boundary_placed: usize,
     /// Sum of phase times.
     pub times: PhaseTimes,
     /// Statistics of the last substep.

@@ -2,15 +2,16 @@
 
 use crate::boundary::{Boundaries, BoundaryId, BoundarySet};
 use crate::collider::{Collider, resolve_particles};
+use crate::effects::{Effect, EffectContext, EffectKind, EffectSpec, Effects, ExplicitViscosity};
 use crate::emitter::{EmitterState, FluidBlock, KillVolume, NozzleEmitter};
 use crate::grid::CellGrid;
+use crate::guards::{StepGuards, limit_separation, snapshot};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, MullerKernels, WendlandC2};
 use crate::neighbors::{DensityFields, NeighborLists};
 use crate::particles::Particles;
-use crate::settings::{SettingsError, SimulationSettings, TimeStepMode, ViscosityModel, check};
+use crate::settings::{SettingsError, SimulationSettings, TimeStepMode, check};
 use crate::solver::{Fields, PressureSolver, Solver, StepContext};
 use crate::stats::{FrameStats, StepStats};
-use crate::viscosity::non_pressure_accelerations;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -39,11 +40,14 @@ pub struct FluidWorld {
     pub emitters: Vec<EmitterState>,
     /// Kill volumes.
     pub kill_volumes: Vec<KillVolume>,
+    /// Guards on the state of a step (see [`crate::guards`]).
+    pub guards: StepGuards,
     grid: CellGrid,
     neighbors: NeighborLists,
     fields: Fields,
     order: Vec<u32>,
     remove_mask: Vec<bool>,
+    effects: Effects,
     time: f64,
     steps: u64,
     fixed_remainder: f64,
@@ -64,10 +68,12 @@ impl FluidWorld {
             colliders: Vec::new(),
             emitters: Vec::new(),
             kill_volumes: Vec::new(),
+            guards: StepGuards::default(),
             neighbors: NeighborLists::default(),
             fields: Fields::default(),
             order: Vec::new(),
             remove_mask: Vec::new(),
+            effects: Effects::default(),
             time: 0.0,
             steps: 0,
             fixed_remainder: 0.0,
@@ -212,8 +218,26 @@ impl FluidWorld {
     }
 
     /// Fastest thing in the scene: fluid, emitters, kinematic boundaries, moving colliders (m/s).
+    ///
+    /// The fluid's speed is taken from the particles' current velocities, not from the last
+    /// step's statistics, so particles added or velocities changed by the host since then
+    /// limit the next step (a block added at 3 m/s to a resting pool must not be stepped with
+    /// the resting pool's step). Non-finite velocities are left out: those particles are
+    /// quarantined at the start of the next step (see [`StepStats::non_finite`]). A collider
+    /// that spins counts with the speed of its farthest point (bounded colliders; a spinning
+    /// plane counts with its linear velocity only).
     pub fn max_speed(&self) -> f32 {
-        let fluid = self.last.max_speed;
+        let fluid = self
+            .particles
+            .velocity
+            .par_iter()
+            .with_min_len(4096)
+            .map(|v| {
+                let v2 = v.length_squared();
+                if v2.is_finite() { v2 } else { 0.0 }
+            })
+            .reduce(|| 0.0, f32::max)
+            .sqrt();
         let emit = self
             .emitters
             .iter()
@@ -223,7 +247,7 @@ impl FluidWorld {
         let coll = self
             .colliders
             .iter()
-            .map(|c| c.linear_velocity.length())
+            .map(collider_speed)
             .fold(0.0, f32::max);
         fluid.max(emit).max(coll).max(self.boundaries.max_speed())
     }
@@ -238,12 +262,12 @@ impl FluidWorld {
             .solver
             .sound_speed(self.settings.rest_density)
             .map_or(f32::INFINITY, |c| cfl * d / c.max(1.0e-6));
-        let nu = self.settings.kinematic_viscosity;
-        let viscous = if nu > 0.0 && self.settings.viscosity != ViscosityModel::None {
-            VISCOUS_NUMBER * d * d / nu
-        } else {
-            f32::INFINITY
-        };
+        // explicit viscosity (the settings' or an effect's) and boundary friction; the
+        // implicit viscosity has no bound
+        let viscous = self
+            .base_viscosity()
+            .map_or(f32::INFINITY, |v| v.step_limit(d))
+            .min(self.effects.step_limit(d));
         StepLimits {
             advective,
             acoustic,
@@ -255,6 +279,51 @@ impl FluidWorld {
     /// [`StepLimits`].
     pub fn cfl_limit(&self, cfl: f32) -> f32 {
         self.step_limits(cfl).min()
+    }
+
+    /// Declares an effect (see [`crate::effects`]); it runs from the next step. Refused, with
+    /// nothing changed, if its parameters are invalid, its kind is already declared, or it is
+    /// a second bulk viscosity. A bulk viscosity effect replaces the settings' `viscosity`.
+    pub fn add_effect(&mut self, effect: EffectSpec) -> Result<(), SettingsError> {
+        let mut specs = self.effects.specs().to_vec();
+        specs.push(effect);
+        self.effects.set(specs)
+    }
+
+    /// Replaces the declared effects (validated as a list; on error the old ones stay).
+    /// Effects whose parameters did not change keep their buffers.
+    pub fn set_effects(&mut self, effects: Vec<EffectSpec>) -> Result<(), SettingsError> {
+        self.effects.set(effects)
+    }
+
+    /// Removes the effect of this kind, and its buffers; returns it if it was declared.
+    pub fn remove_effect(&mut self, kind: EffectKind) -> Option<EffectSpec> {
+        let mut specs = self.effects.specs().to_vec();
+        let k = specs.iter().position(|s| s.kind() == kind)?;
+        let removed = specs.remove(k);
+        self.effects
+            .set(specs)
+            .expect("a valid list stays valid without one of its entries");
+        Some(removed)
+    }
+
+    /// The declared effects, in order.
+    pub fn effects(&self) -> &[EffectSpec] {
+        self.effects.specs()
+    }
+
+    /// Bytes held in effect buffers (zero while no effect that needs one is declared).
+    pub fn effect_memory_bytes(&self) -> usize {
+        self.effects.memory_bytes()
+    }
+
+    /// The settings' explicit viscosity, if it is in force: its model is not `None`, ν > 0 and
+    /// no bulk viscosity effect replaces it.
+    pub fn base_viscosity(&self) -> Option<ExplicitViscosity> {
+        if self.effects.declares_bulk_viscosity() {
+            return None;
+        }
+        ExplicitViscosity::from_settings(self.settings.viscosity, self.settings.kinematic_viscosity)
     }
 
     /// Advances by `frame_time` seconds in substeps chosen by the time-step mode.
@@ -286,7 +355,12 @@ impl FluidWorld {
                         if limits.viscous <= limit {
                             frame.viscosity_limited += 1;
                         }
-                        (dt / limit).ceil().min(1000.0) as u32
+                        let wanted = (dt / limit).ceil();
+                        if wanted > MAX_FIXED_SPLIT as f32 {
+                            // the parts are still beyond the bound: say so
+                            frame.cfl_clamped += 1;
+                        }
+                        wanted.min(MAX_FIXED_SPLIT as f32) as u32
                     } else {
                         1
                     };
@@ -354,8 +428,7 @@ impl FluidWorld {
         };
         let t_start = Instant::now();
 
-        // moving parts, emitters, removal
-        self.boundaries.advance_kinematic(dt);
+        // moving parts, emitters, removal (kinematic boundary sets move at the end of the step)
         for c in &mut self.colliders {
             if c.linear_velocity != Vec3::ZERO || c.angular_velocity != Vec3::ZERO {
                 c.advance(dt);
@@ -378,7 +451,23 @@ impl FluidWorld {
             .sort_order(&self.particles.position, &mut self.order);
         self.particles.permute(&self.order);
         self.grid.build_sorted(&self.particles.position);
-        self.boundaries.prepare(&kernel, kernel_tag);
+        // kinematic sets far from the fluid are left out (see `Boundaries`); the box is
+        // only needed if there are some
+        let fluid_box = self.boundaries.has_kinematic().then(|| {
+            self.particles
+                .position
+                .par_iter()
+                .with_min_len(4096)
+                .fold(
+                    || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+                    |(lo, hi), &x| (lo.min(x), hi.max(x)),
+                )
+                .reduce(
+                    || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+                    |a, b| (a.0.min(b.0), a.1.max(b.1)),
+                )
+        });
+        stats.boundary_placed = self.boundaries.prepare_near(&kernel, kernel_tag, fluid_box);
         self.fields.resize(n);
         let volume = s.particle_volume();
         self.neighbors.build(
@@ -405,8 +494,10 @@ impl FluidWorld {
             stats.density_error_max = max;
             stats.mean_neighbors = self.neighbors.fluid_pairs() as f32 / n as f32;
         }
+        stats.boundary_active = self.neighbors.boundary_active();
         let t_neighbors = Instant::now();
 
+        let base_viscosity = self.base_viscosity();
         let mut ctx = StepContext {
             kernel,
             dt,
@@ -421,29 +512,51 @@ impl FluidWorld {
             fields: &mut self.fields,
             stats: &mut stats,
         };
+        // the separation-speed guard (crate::guards) watches both solves of DFSPH
+        let separation = self
+            .guards
+            .limits_separation()
+            .then_some(self.guards.max_separation_speed);
+        let guard_divergence = separation.filter(|_| self.solver.needs_factor());
+        if guard_divergence.is_some() {
+            snapshot(&mut ctx.fields.velocity_before, ctx.velocity);
+        }
         self.solver.divergence(&mut ctx);
+        if let Some(limit) = guard_divergence {
+            ctx.stats.pressure_clamped +=
+                limit_separation(&ctx.fields.velocity_before, ctx.velocity, limit);
+        }
         let t_divergence = Instant::now();
 
-        non_pressure_accelerations(
-            &kernel,
-            s.viscosity,
-            s.kinematic_viscosity,
+        // gravity, the settings' viscosity and the declared effects (see crate::effects)
+        let fields = &mut *ctx.fields;
+        self.effects.run(
+            &EffectContext {
+                kernel,
+                dt,
+                rest_density: s.rest_density,
+                volume,
+                position: ctx.position,
+                density: &fields.density,
+                neighbors: ctx.neighbors,
+                boundary: ctx.boundary,
+            },
+            base_viscosity,
             s.gravity,
-            volume,
-            ctx.position,
             ctx.velocity,
-            &ctx.fields.density,
-            ctx.neighbors,
-            &mut ctx.fields.acceleration,
+            &mut fields.acceleration,
+            ctx.stats,
         );
-        ctx.velocity
-            .par_iter_mut()
-            .with_min_len(1024)
-            .zip(ctx.fields.acceleration.par_iter())
-            .for_each(|(v, a)| *v += *a * dt);
         let t_non_pressure = Instant::now();
 
+        if separation.is_some() {
+            snapshot(&mut ctx.fields.velocity_before, ctx.velocity);
+        }
         self.solver.pressure(&mut ctx);
+        if let Some(limit) = separation {
+            ctx.stats.pressure_clamped +=
+                limit_separation(&ctx.fields.velocity_before, ctx.velocity, limit);
+        }
         let t_pressure = Instant::now();
 
         // integrate and collide
@@ -461,6 +574,12 @@ impl FluidWorld {
                 s.particle_radius,
             );
         }
+        // kinematic boundary sets move last, as in SPlisHSPlasH: the solves saw the walls where
+        // they were and predicted their motion over this dt from their velocity, so the next
+        // step starts where they predicted even when dt changes. Moved at the start of the
+        // step instead, a wall runs u·(dt_new − dt_old) into the water unforeseen whenever the
+        // step grows (1.7 % mean compression in a cup jerked at 2 m/s when dt doubled).
+        self.boundaries.advance_kinematic(dt);
         let (max_v2, v2_sum) = self
             .particles
             .velocity
@@ -482,7 +601,7 @@ impl FluidWorld {
         stats.max_speed = max_v2.sqrt();
         stats.kinetic_energy = 0.5 * s.particle_mass() as f64 * v2_sum;
         stats.fluid_particles = n;
-        stats.boundary_particles = self.boundaries.position.len();
+        stats.boundary_particles = self.boundaries.particle_count();
         self.time += dt as f64;
         self.steps += 1;
         stats.time = self.time;
@@ -535,7 +654,9 @@ pub struct StepLimits {
     pub advective: f32,
     /// cfl · 2r / c for the compressible solvers (speed of sound c), else infinite.
     pub acoustic: f32,
-    /// [`VISCOUS_NUMBER`] · (2r)² / ν for explicit viscosity, else infinite.
+    /// [`VISCOUS_NUMBER`] · (2r)² / ν for the explicit viscous terms in force (the settings'
+    /// viscosity, a `Viscosity` or `BoundaryFriction` effect; the largest ν binds), else
+    /// infinite (also with `ImplicitViscosity`, which needs no bound).
     pub viscous: f32,
 }
 
@@ -546,13 +667,44 @@ impl StepLimits {
     }
 }
 
+/// Most parts a fixed step is split into (see [`TimeStepMode::Fixed`]); a step that would
+/// need more is split into this many and counted in [`FrameStats::cfl_clamped`].
+pub const MAX_FIXED_SPLIT: u32 = 1000;
+
+/// Speed of a collider's fastest surface point: linear plus angular speed times the distance
+/// from its position to the farthest corner of its bounding box (planes: linear only).
+fn collider_speed(c: &Collider) -> f32 {
+    let spin = c.angular_velocity.length();
+    let reach = if spin > 0.0 {
+        c.aabb().map_or(0.0, |(lo, hi)| {
+            (lo - c.position)
+                .abs()
+                .max((hi - c.position).abs())
+                .length()
+        })
+    } else {
+        0.0
+    };
+    let speed = c.linear_velocity.length() + spin * reach;
+    if speed.is_finite() { speed } else { 0.0 }
+}
+
 fn record(frame: &mut FrameStats, s: &StepStats) {
     frame.substeps += 1;
+    frame.density_error_avg_peak = frame.density_error_avg_peak.max(s.density_error_avg);
+    frame.density_error_max_peak = frame.density_error_max_peak.max(s.density_error_max);
+    frame.max_speed = frame.max_speed.max(s.max_speed);
+    frame.solver_capped +=
+        u32::from(s.pressure_hit_max_iterations || s.divergence_hit_max_iterations);
+    frame.emitted += s.emitted;
+    frame.boundary_active = frame.boundary_active.max(s.boundary_active);
+    frame.boundary_placed += s.boundary_placed;
     frame.simulated += s.dt as f64;
     frame.dt_min = frame.dt_min.min(s.dt);
     frame.dt_max = frame.dt_max.max(s.dt);
     frame.pressure_iterations += s.pressure_iterations;
     frame.non_finite += s.non_finite;
+    frame.pressure_clamped += s.pressure_clamped;
     frame.removed += s.removed;
     frame.times.accumulate(&s.times);
 }

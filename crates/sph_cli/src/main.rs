@@ -3,8 +3,26 @@
 //! ```text
 //! sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N]
 //! sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S]
+//! sph stability [--markdown PATH] [--case NAME]
+//! sph bench accuracy [--out DIR] [--quick] [--repeats N] [--only TEXT] [--no-progress]
+//! sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
+//! sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
+//! sph bench boundary --rest [SECONDS]
 //! sph            (no arguments: the bundled dam break, DFSPH)
 //! ```
+//! `stability` runs the hard cases of [`sph_cli::stability`] for every solver, prints a table
+//! and, with `--markdown`, writes it as a Markdown page (`docs/stability.md`); it fails if a
+//! case failed.
+//! `bench accuracy` sweeps solvers, time steps and resolutions on a dam break and a resting
+//! tank ([`sph_cli::accuracy`]) and writes `accuracy.md`, `accuracy.csv`, two PNG plots and
+//! `accuracy_presets.json` into `--out` (default `docs`).
+//! `bench effects` times a dam break with each opt-in effect on and off
+//! ([`sph_cli::effects_bench`]), prints a Markdown table and, with `--markdown`, writes it
+//! (`docs/effects.md`).
+//! `bench boundary` times a teapot-like scene (a large table, a cup, 8000 particles) with
+//! boundary culling off and on ([`sph_cli::boundary_bench`]) and prints a Markdown table;
+//! with `--rest` it instead lets the scene's water rest for SECONDS (default 4) and tabulates
+//! how still it gets.
 //! `run` prints progress on stderr and one JSON line of statistics on stdout. `dambreak` reads
 //! the peer benchmark's engine-neutral spec (`scene.json`; a copy is bundled) and prints one
 //! JSON line with the peers' keys. The environment variables `METHOD`, `DT` and `T_END` are
@@ -13,6 +31,7 @@
 use serde_json::json;
 use sph_cli::dambreak::{BUNDLED_SPEC, DamBreakSpec, RunOptions, run};
 use sph_cli::scene_file::load_scene;
+use sph_cli::{stability, system};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -20,9 +39,15 @@ use std::time::Instant;
 const USAGE: &str = "usage:
   sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N]
   sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S] [--progress N]
+  sph stability [--markdown PATH] [--case NAME]
+  sph bench accuracy [--out DIR] [--quick] [--repeats N] [--only TEXT] [--no-progress]
+  sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
+  sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
+  sph bench boundary --rest [SECONDS]
   sph          (the bundled dam break with DFSPH)";
 
-/// Command-line arguments after the subcommand: positional values and `--key value` pairs.
+/// Command-line arguments after the subcommand: positional values and `--key value` pairs
+/// (a `--flag` followed by nothing or by another option has the value `true`).
 struct Args {
     positional: Vec<String>,
     options: Vec<(String, String)>,
@@ -34,10 +59,11 @@ impl Args {
         let mut it = raw.iter();
         while let Some(a) = it.next() {
             if let Some(key) = a.strip_prefix("--") {
-                let value = it
-                    .next()
-                    .ok_or_else(|| format!("option --{key} needs a value"))?;
-                options.push((key.to_string(), value.clone()));
+                let value = match it.as_slice().first() {
+                    Some(v) if !v.starts_with("--") => it.next().cloned().unwrap_or_default(),
+                    _ => "true".to_string(),
+                };
+                options.push((key.to_string(), value));
             } else {
                 positional.push(a.clone());
             }
@@ -128,7 +154,7 @@ fn cmd_run(args: &Args) -> Result<(), String> {
         clamped += fs.cfl_clamped as u64;
         splits += fs.fixed_step_splits as u64;
         max_err = max_err.max(fs.last.density_error_max);
-        non_finite += fs.last.non_finite;
+        non_finite += fs.non_finite;
         times.accumulate(&fs.times);
         if progress > 0 && (f + 1) % (progress * 6) == 0 {
             eprintln!(
@@ -165,9 +191,133 @@ fn cmd_run(args: &Args) -> Result<(), String> {
             "fixed_step_splits": splits,
             "non_finite_quarantined": non_finite,
             "threads": sph::rayon_threads(),
+            "effects": world.effects().iter().map(|e| e.kind().name()).collect::<Vec<_>>(),
+            "effect_ms_per_step": sph::effects::EffectKind::ALL
+                .iter()
+                .filter(|k| times.effect(**k) > 0.0)
+                .map(|k| (k.name().to_string(), json!(times.effect(*k) / world.step_count().max(1) as f64)))
+                .collect::<serde_json::Map<_, _>>(),
         })
     );
     Ok(())
+}
+
+fn cmd_stability(args: &Args) -> Result<(), String> {
+    args.check_known(&["markdown", "case"])?;
+    let cases = match args.get("case") {
+        Some(name) => vec![stability::case(name).ok_or(format!("no case `{name}`"))?],
+        None => stability::cases(),
+    };
+    let t0 = Instant::now();
+    println!(
+        "{:<30} {:<10} {:<6} {:>5} {:>8} {:>10} {:>10} {:>7}",
+        "case", "solver", "result", "leaks", "non-fin", "density %", "speed m/s", "wall s"
+    );
+    let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let results = stability::run_all(&cases, jobs, |r| {
+        println!(
+            "{:<30} {:<10} {:<6} {:>5} {:>8} {:>10.3} {:>10.2} {:>7.1}  {}",
+            r.case,
+            r.solver,
+            if r.passed { "pass" } else { "FAIL" },
+            r.leaks,
+            r.non_finite,
+            r.max_density_error_pct,
+            r.max_speed,
+            r.wall_s,
+            if r.passed {
+                r.notes.clone()
+            } else {
+                format!("{} | {}", r.failures.join("; "), r.notes)
+            }
+        );
+    });
+    let wall = t0.elapsed().as_secs_f64();
+    let failed = results.iter().filter(|r| !r.passed).count();
+    println!("{} passed, {failed} failed", results.len() - failed);
+    if let Some(path) = args.get("markdown") {
+        let machine = format!(
+            "{jobs} cores ({}), no GPU; each run on one thread, {jobs} runs at a time",
+            system::cpu_model().unwrap_or_else(|| "unknown CPU".into())
+        );
+        std::fs::write(path, stability::markdown(&results, &machine, wall))
+            .map_err(|e| format!("{path}: {e}"))?;
+    }
+    if failed > 0 {
+        return Err(format!("{failed} stability runs failed"));
+    }
+    Ok(())
+}
+
+fn cmd_bench(args: &Args) -> Result<(), String> {
+    match args.positional.first().map(String::as_str) {
+        Some("accuracy") => {
+            args.check_known(&["out", "quick", "repeats", "no-progress", "only"])?;
+            let opts = sph_cli::accuracy::BenchOptions {
+                quick: args.get("quick").is_some_and(|v| v != "false"),
+                out: PathBuf::from(args.get("out").unwrap_or("docs")),
+                repeats: args.number("repeats", None)?,
+                progress: args.get("no-progress").is_none_or(|v| v == "false"),
+                only: args.get("only").map(str::to_string),
+            };
+            sph_cli::accuracy::bench(&opts).map(|_| ())
+        }
+        Some("boundary") if args.get("rest").is_some() => {
+            args.check_known(&["rest"])?;
+            let seconds = match args.get("rest") {
+                Some("true") => 4.0,
+                _ => args.number("rest", None)?.unwrap_or(4.0),
+            };
+            print!("{}", sph_cli::boundary_bench::resting_water(seconds));
+            Ok(())
+        }
+        Some("boundary") => {
+            args.check_known(&["markdown", "repeats", "steps", "no-progress"])?;
+            let defaults = sph_cli::boundary_bench::BoundaryBenchOptions::default();
+            let opts = sph_cli::boundary_bench::BoundaryBenchOptions {
+                rest_seconds: if args.get("markdown").is_some() {
+                    defaults.rest_seconds
+                } else {
+                    0.0
+                },
+                repeats: args.number("repeats", None)?.unwrap_or(defaults.repeats),
+                steps: args.number("steps", None)?.unwrap_or(defaults.steps),
+                progress: args.get("no-progress").is_none_or(|v| v == "false"),
+                ..defaults
+            };
+            let report = sph_cli::boundary_bench::run(&opts)?;
+            let md = sph_cli::boundary_bench::markdown(&report);
+            print!("{md}");
+            if let Some(path) = args.get("markdown") {
+                std::fs::write(path, &md).map_err(|e| format!("{path}: {e}"))?;
+            }
+            Ok(())
+        }
+        Some("effects") => {
+            args.check_known(&["markdown", "repeats", "steps", "radius", "no-progress"])?;
+            let defaults = sph_cli::effects_bench::EffectsBenchOptions::default();
+            let opts = sph_cli::effects_bench::EffectsBenchOptions {
+                particle_radius: args
+                    .number("radius", None)?
+                    .unwrap_or(defaults.particle_radius),
+                repeats: args.number("repeats", None)?.unwrap_or(defaults.repeats),
+                steps: args.number("steps", None)?.unwrap_or(defaults.steps),
+                progress: args.get("no-progress").is_none_or(|v| v == "false"),
+                ..defaults
+            };
+            let report = sph_cli::effects_bench::run(&opts)?;
+            let md = sph_cli::effects_bench::markdown(&report);
+            println!("{md}");
+            if let Some(path) = args.get("markdown") {
+                std::fs::write(path, &md).map_err(|e| format!("{path}: {e}"))?;
+            }
+            Ok(())
+        }
+        other => Err(format!(
+            "bench: unknown benchmark `{}` (accuracy, effects, boundary)\n{USAGE}",
+            other.unwrap_or("")
+        )),
+    }
 }
 
 fn main() -> ExitCode {
@@ -179,6 +329,8 @@ fn main() -> ExitCode {
     let result = Args::parse(rest).and_then(|args| match cmd {
         "run" => cmd_run(&args),
         "dambreak" => cmd_dambreak(&args),
+        "stability" => cmd_stability(&args),
+        "bench" => cmd_bench(&args),
         "help" | "--help" | "-h" => {
             println!("{USAGE}");
             Ok(())

@@ -38,6 +38,9 @@ pub struct Fields {
     pub scratch: Vec<f32>,
     /// More scratch values for the solvers.
     pub scratch2: Vec<f32>,
+    /// Velocities before the pressure solve, for the separation-speed guard (see
+    /// [`crate::guards`]).
+    pub velocity_before: Vec<Vec3>,
 }
 
 impl Fields {
