@@ -2,11 +2,11 @@
 //! written by `cargo run -p assetgen`) loaded by the `AssetServer` holds water; a missing file
 //! gives a clear error and the app goes on.
 
-use bevy::gltf::{GltfAssetLabel, GltfPlugin};
-use bevy::mesh::MeshPlugin;
+mod common;
+
+use bevy::gltf::GltfAssetLabel;
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
-use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldSerializationPlugin};
+use bevy::world_serialization::{WorldAsset, WorldAssetRoot};
 use bevy_sph::prelude::*;
 use std::time::Duration;
 
@@ -26,24 +26,8 @@ fn collect(
 }
 
 fn app(radius: f32, solver: SphSolver) -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        AssetPlugin {
-            file_path: concat!(env!("CARGO_MANIFEST_DIR"), "/../assets").into(),
-            ..default()
-        },
-        TransformPlugin,
-        MeshPlugin,
-        ImagePlugin::default(),
-        WorldSerializationPlugin,
-        GltfPlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / 60.0,
-    )))
-    .insert_resource(Time::<Fixed>::from_hz(60.0))
-    .insert_resource(SphSettings {
+    let mut app = common::headless_asset_app(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets"));
+    app.insert_resource(SphSettings {
         particle_radius: radius,
         solver,
         ..default()

@@ -4,11 +4,11 @@
 //! hot-reloaded broken edit keeps the last good scene; a missing glTF beside it is reported
 //! and the scene runs on.
 
-use bevy::gltf::{GltfAssetLabel, GltfPlugin};
-use bevy::mesh::MeshPlugin;
+mod common;
+
+use bevy::gltf::GltfAssetLabel;
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
-use bevy::world_serialization::{WorldAsset, WorldAssetRoot, WorldSerializationPlugin};
+use bevy::world_serialization::{WorldAsset, WorldAssetRoot};
 use bevy_sph::core::effects::EffectKind;
 use bevy_sph::core::emitter::FluidBlock;
 use bevy_sph::core::settings::SimulationSettings;
@@ -83,26 +83,10 @@ fn asset_dir(test: &str, files: &[(&str, String)]) -> PathBuf {
 }
 
 fn app(dir: &std::path::Path) -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        AssetPlugin {
-            file_path: dir.to_string_lossy().into_owned(),
-            ..default()
-        },
-        TransformPlugin,
-        MeshPlugin,
-        ImagePlugin::default(),
-        WorldSerializationPlugin,
-        GltfPlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / 60.0,
-    )))
-    .insert_resource(Time::<Fixed>::from_hz(60.0))
-    .add_plugins(SphPlugin::default())
-    .init_resource::<Seen>()
-    .add_systems(Update, collect);
+    let mut app = common::headless_asset_app(dir.to_string_lossy().into_owned());
+    app.add_plugins(SphPlugin::default())
+        .init_resource::<Seen>()
+        .add_systems(Update, collect);
     // the scene loader is registered in `Plugin::finish`
     app.finish();
     app.cleanup();

@@ -5,6 +5,7 @@
 //! Edits go to a draft; a draft list that does not validate is not applied, and the reason is
 //! shown in red until it is fixed (the effects in force stay), as for the settings.
 
+use crate::inspector::number;
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy_egui::egui;
@@ -201,24 +202,6 @@ fn parameters(ui: &mut egui::Ui, effect: &mut SphEffect) {
             -1.0..=10.0,
         ),
     }
-}
-
-fn number(
-    ui: &mut egui::Ui,
-    label: &str,
-    value: &mut f32,
-    speed: f64,
-    range: std::ops::RangeInclusive<f32>,
-) {
-    ui.horizontal(|ui| {
-        ui.add(
-            egui::DragValue::new(value)
-                .speed(speed)
-                .range(range)
-                .max_decimals(6),
-        );
-        ui.label(label);
-    });
 }
 
 #[cfg(test)]

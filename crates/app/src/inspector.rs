@@ -392,7 +392,8 @@ fn inspector(
     Ok(())
 }
 
-fn number(
+/// A drag value for `value` with `label` beside it.
+pub(crate) fn number(
     ui: &mut egui::Ui,
     label: &str,
     value: &mut f32,
