@@ -109,6 +109,31 @@ impl SolverSettings {
         warm_start: true,
     };
 
+    /// [`DFSPH_DEFAULT`](Self::DFSPH_DEFAULT) with the density tolerance
+    /// `max_density_error_pct` (mean compression, per cent).
+    pub fn dfsph(max_density_error_pct: f32) -> Self {
+        match Self::DFSPH_DEFAULT {
+            SolverSettings::Dfsph {
+                min_iterations,
+                max_iterations,
+                divergence_solve,
+                max_divergence_error_pct,
+                max_divergence_iterations,
+                warm_start,
+                ..
+            } => SolverSettings::Dfsph {
+                max_density_error_pct,
+                min_iterations,
+                max_iterations,
+                divergence_solve,
+                max_divergence_error_pct,
+                max_divergence_iterations,
+                warm_start,
+            },
+            other => other,
+        }
+    }
+
     /// Short name: "Muller2003", "WCSPH" or "DFSPH".
     pub fn name(&self) -> &'static str {
         match self {

@@ -173,15 +173,7 @@ fn dam_break(r: f32) -> FluidWorld {
     let settings = SimulationSettings {
         particle_radius: r,
         viscosity: ViscosityModel::None,
-        solver: SolverSettings::Dfsph {
-            max_density_error_pct: 0.05,
-            min_iterations: 2,
-            max_iterations: 100,
-            divergence_solve: true,
-            max_divergence_error_pct: 0.1,
-            max_divergence_iterations: 100,
-            warm_start: true,
-        },
+        solver: SolverSettings::dfsph(0.05),
         time_step: TimeStepMode::Fixed { dt: 0.001 },
         ..Default::default()
     };

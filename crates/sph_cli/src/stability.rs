@@ -90,15 +90,7 @@ impl SolverKind {
                 stiffness: 1000.0 * c * c / 7.0,
                 exponent: 7.0,
             },
-            SolverKind::Dfsph => SolverSettings::Dfsph {
-                max_density_error_pct: 0.05,
-                min_iterations: 2,
-                max_iterations: 100,
-                divergence_solve: true,
-                max_divergence_error_pct: 0.1,
-                max_divergence_iterations: 100,
-                warm_start: true,
-            },
+            SolverKind::Dfsph => SolverSettings::dfsph(0.05),
         }
     }
 

@@ -78,26 +78,7 @@ pub fn wcsph(b: f32) -> SolverSettings {
 /// DFSPH with density tolerance `pct` (per cent), the default divergence tolerance (0.1 %)
 /// and at most 100 iterations of each solve.
 pub fn dfsph(pct: f32) -> SolverSettings {
-    match SolverSettings::DFSPH_DEFAULT {
-        SolverSettings::Dfsph {
-            min_iterations,
-            max_iterations,
-            divergence_solve,
-            max_divergence_error_pct,
-            max_divergence_iterations,
-            warm_start,
-            ..
-        } => SolverSettings::Dfsph {
-            max_density_error_pct: pct,
-            min_iterations,
-            max_iterations,
-            divergence_solve,
-            max_divergence_error_pct,
-            max_divergence_iterations,
-            warm_start,
-        },
-        other => other,
-    }
+    SolverSettings::dfsph(pct)
 }
 
 /// CFL-adaptive stepping of the sweep: Courant number 0.4, steps in [1 µs, 2 ms].
