@@ -57,14 +57,20 @@ fn run_dam_break(solver: SolverSettings) -> Vec<(f64, f64)> {
         },
         ..Default::default()
     };
-    // Thin in z: the side walls hold exactly nz layers. The gate holds nx columns. The fluid
-    // starts one spacing above the floor and from the back wall, and settles.
-    let depth = (nz + 1) as f32 * d;
-    let first = Vec3::new(2.0 * d, 2.0 * d, d);
+    // Thin in z: the side walls hold exactly nz layers, each outer layer at the walls' rest gap
+    // (a compressed start throws the wall layers off). The gate holds nx columns, also at the
+    // rest gap. The fluid starts one spacing above the floor and from the back wall, and settles.
+    let gap = sph::sampling::WALL_REST_GAP * d;
+    let depth = (nz - 1) as f32 * d + 2.0 * gap;
+    let first = Vec3::new(2.0 * d, 2.0 * d, gap);
     let mut world = tank_with_block_at(settings, Vec3::new(1.0, 0.6, depth), first, [nx, ny, nz]);
-    let gate_x = (nx + 2) as f32 * d;
+    let gate_x = (nx + 1) as f32 * d + gap;
+    let layers = nz + 2; // gate samples across the depth, no further apart than d
     let gate: Vec<Vec3> = (0..=60)
-        .flat_map(|j| (0..=nz + 1).map(move |k| Vec3::new(gate_x, j as f32 * d, k as f32 * d)))
+        .flat_map(|j| {
+            (0..=layers)
+                .map(move |k| Vec3::new(gate_x, j as f32 * d, k as f32 * depth / layers as f32))
+        })
         .collect();
     let gate = world.add_boundary(BoundarySet::new(
         "gate",

@@ -105,3 +105,58 @@ fn hydrostatic_tank_settles_and_bottom_pressure_is_rho_g_h() {
         s.max_speed
     );
 }
+
+/// Densities ρ/ρ0 a lattice block reads before it moves, with its outer layers `gap` spacings
+/// from the single-layer walls of a tank that fits it exactly: (face, edge, corner) maxima over
+/// the particles that touch one, two and three walls.
+fn densities_at_wall_gap(gap: f32) -> (f32, f32, f32) {
+    let r = 0.01;
+    let d = 2.0 * r;
+    let settings = SimulationSettings {
+        particle_radius: r,
+        solver: SolverSettings::WCSPH_DEFAULT,
+        time_step: TimeStepMode::Fixed { dt: 1.0e-7 },
+        gravity: Vec3::ZERO,
+        ..Default::default()
+    };
+    let counts = 7u32;
+    let size = Vec3::splat((counts - 1) as f32 * d + 2.0 * gap * d);
+    let mut world = integration_tests::tank_with_block_at(
+        settings,
+        size,
+        Vec3::splat(gap * d),
+        [counts, counts, counts],
+    );
+    world.step(1.0e-7); // densities are summed at the start of a step
+    let (mut face, mut edge, mut corner) = (0.0f32, 0.0f32, 0.0f32);
+    for (x, &rho) in world.positions().iter().zip(world.densities()) {
+        let walls = (0..3)
+            .filter(|&a| x[a] < gap * d + 0.5 * d || x[a] > size[a] - gap * d - 0.5 * d)
+            .count();
+        match walls {
+            1 => face = face.max(rho),
+            2 => edge = edge.max(rho),
+            3 => corner = corner.max(rho),
+            _ => {}
+        }
+    }
+    (face, edge, corner)
+}
+
+#[test]
+fn fluid_at_the_wall_rest_gap_starts_at_rest_density() {
+    // at one spacing the wall layer starts compressed (measured: face 1.064, edge 1.111,
+    // corner 1.148); at WALL_REST_GAP faces, edges and corners read ρ0 within 1 %
+    let (face, edge, corner) = densities_at_wall_gap(1.0);
+    eprintln!("gap 1.0 d: face {face:.4} edge {edge:.4} corner {corner:.4}");
+    assert!(face > 1.04 && corner > face, "compressed at 1.0 d");
+    let gap = sph::sampling::WALL_REST_GAP;
+    let (face, edge, corner) = densities_at_wall_gap(gap);
+    eprintln!("gap {gap} d: face {face:.4} edge {edge:.4} corner {corner:.4}");
+    for (name, rho) in [("face", face), ("edge", edge), ("corner", corner)] {
+        assert!(
+            (rho - 1.0).abs() < 0.01,
+            "{name} particle reads ρ/ρ0 = {rho}"
+        );
+    }
+}

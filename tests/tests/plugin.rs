@@ -240,3 +240,33 @@ fn invalid_settings_are_refused_and_the_old_ones_stay() {
     assert!(fluid(&app).settings_error().is_none());
     assert_eq!(fluid(&app).world().settings().rest_density, 998.0);
 }
+
+#[test]
+fn the_separation_guard_is_set_through_the_settings_and_bad_values_are_refused() {
+    let mut app = app(settings(0.02));
+    assert_eq!(fluid(&app).world().guards.max_separation_speed, 10.0);
+    app.world_mut()
+        .resource_mut::<SphSettings>()
+        .max_separation_speed = 2.5;
+    app.update();
+    assert_eq!(fluid(&app).world().guards.max_separation_speed, 2.5);
+    // refused together: neither the bad guard nor a good change made with it applies
+    for bad in [-1.0, 0.0, f32::NAN] {
+        let mut s = app.world_mut().resource_mut::<SphSettings>();
+        s.max_separation_speed = bad;
+        s.rest_density = 990.0;
+        app.update();
+        let f = fluid(&app);
+        let e = f.settings_error().expect("an error is reported");
+        assert!(e.contains("max_separation_speed"), "{bad}: {e}");
+        assert_eq!(f.world().guards.max_separation_speed, 2.5);
+        assert_eq!(f.world().settings().rest_density, 1000.0);
+    }
+    app.world_mut()
+        .resource_mut::<SphSettings>()
+        .max_separation_speed = f32::INFINITY;
+    app.update();
+    assert!(fluid(&app).settings_error().is_none());
+    assert!(!fluid(&app).world().guards.limits_separation(), "inf: off");
+    assert_eq!(fluid(&app).world().settings().rest_density, 990.0);
+}

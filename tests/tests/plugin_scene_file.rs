@@ -38,6 +38,7 @@ const GOOD: &str = r#"(
         SurfaceTension(surface_tension: 0.0728, adhesion: 0.5),
         Xsph(factor: 0.05),
     ],
+    guards: (max_separation_speed: 3.0),
 )"#;
 
 fn good(block_top: f32) -> String {
@@ -157,6 +158,10 @@ fn a_good_scene_file_replaces_the_fluid_and_its_effects_run() {
     // the settings, gravity and effects resources now describe the file
     assert_eq!(app.world().resource::<SphSettings>().particle_radius, 0.02);
     assert_eq!(app.world().resource::<SphSettings>().max_particles, 5000);
+    assert_eq!(
+        app.world().resource::<SphSettings>().max_separation_speed,
+        3.0
+    );
     let declared = app.world().resource::<SphEffects>();
     assert!(declared.contains(EffectKind::SurfaceTension) && declared.contains(EffectKind::Xsph));
     let mut effect_ms = [0.0; 6];
@@ -178,6 +183,11 @@ fn a_good_scene_file_replaces_the_fluid_and_its_effects_run() {
         f.world().colliders.len(),
         1,
         "the file's analytic ball is kept"
+    );
+    assert_eq!(
+        f.world().guards.max_separation_speed,
+        3.0,
+        "the file's guard"
     );
     let tank = f.world().boundaries.particle_count();
     assert!(tank > 800, "the tank: {tank} boundary particles");

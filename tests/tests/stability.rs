@@ -114,14 +114,7 @@ fn case_7c_all_removed() {
 
 #[test]
 fn case_7d_added_mid_run() {
-    check_case(
-        "7d",
-        &[(
-            "Muller2003",
-            "a splash particle reaches 2.2 v_ref where the bound is 2 v_ref (the \
-             separation-speed guard at 10 m/s would clamp it, but it is off by default)",
-        )],
-    );
+    check_case("7d", &[]);
 }
 
 #[test]
@@ -151,8 +144,9 @@ fn case_11_resting_100k_steps() {
         &[(
             "Muller2003",
             "does not come to rest: the particles keep rattling at several cm/s (kinetic energy \
-             5800 times WCSPH's at the same c, dt and viscosity): eq. 8's averaged pressure \
-             force is not the variational form and does not conserve energy",
+             7e4 times WCSPH's at the same c, dt and viscosity). The cause is eq. 10's averaged \
+             pressure force, which is not the variational form and feeds energy in at the free \
+             surface: tests/tests/muller_force_form.rs isolates it",
         )],
     );
 }

@@ -290,6 +290,31 @@ fn inspector(
                     &mut d.max_substeps,
                     0..=100_000,
                 );
+                // the separation-speed guard (sph::guards): off is f32::INFINITY
+                let mut guarded = d.max_separation_speed.is_finite();
+                if ui
+                    .checkbox(&mut guarded, "limit separation speed")
+                    .on_hover_text(
+                        "the pressure solve may not make a particle faster than this \
+                         (like a physics engine's depenetration velocity)",
+                    )
+                    .changed()
+                {
+                    d.max_separation_speed = if guarded {
+                        bevy_sph::core::guards::DEFAULT_MAX_SEPARATION_SPEED
+                    } else {
+                        f32::INFINITY
+                    };
+                }
+                if guarded {
+                    number(
+                        ui,
+                        "max separation speed (m/s)",
+                        &mut d.max_separation_speed,
+                        0.1,
+                        -100.0..=1000.0,
+                    );
+                }
             });
 
             egui::CollapsingHeader::new("Emitter").show(ui, |ui| {
@@ -491,13 +516,21 @@ fn live_figures(
         ui.label("FPS");
         ui.label(format!("{fps:.1}"));
         ui.end_row();
-        if f.viscosity_limited > 0 || f.cfl_clamped > 0 || f.dropped > 0.0 {
+        if f.viscosity_limited > 0
+            || f.cfl_clamped > 0
+            || f.dropped > 0.0
+            || f.pressure_clamped > 0
+            || f.solver_capped > 0
+        {
             ui.label("step guards");
             ui.label(format!(
-                "{} viscosity-limited, {} CFL-clamped, {:.1} ms dropped",
+                "{} viscosity-limited, {} CFL-clamped, {:.1} ms dropped, {} separation \
+                 clamps, {} solves at the iteration cap",
                 f.viscosity_limited,
                 f.cfl_clamped,
-                f.dropped * 1e3
+                f.dropped * 1e3,
+                f.pressure_clamped,
+                f.solver_capped
             ));
             ui.end_row();
         }

@@ -327,6 +327,9 @@ fn load_scene(
             (s, f)
         }
     };
+    if settings.guards().validate("").is_ok() {
+        fluid.world_mut().guards = settings.guards();
+    }
     if request.kind == SceneKind::Box {
         fluid.world_mut().fill_block(&box_block());
     }

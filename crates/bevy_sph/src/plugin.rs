@@ -98,11 +98,15 @@ impl Plugin for SphPlugin {
         if !app.world().contains_resource::<FluidParticles>() {
             let settings = app.world().resource::<SphSettings>().clone();
             let gravity = app.world().resource::<SphGravity>().0;
-            let fluid = FluidParticles::new(settings.to_core(gravity)).unwrap_or_else(|e| {
+            let mut fluid = FluidParticles::new(settings.to_core(gravity)).unwrap_or_else(|e| {
                 error!("bevy_sph: SphSettings refused ({e}); using the defaults");
                 FluidParticles::new(SphSettings::default().to_core(SphGravity::default().0))
                     .expect("default settings are valid")
             });
+            match settings.guards().validate("") {
+                Ok(()) => fluid.world_mut().guards = settings.guards(),
+                Err(e) => error!("bevy_sph: SphSettings refused ({e}); default step guards"),
+            }
             app.insert_resource(fluid);
         }
         match &self.effects {
@@ -169,11 +173,19 @@ fn apply_settings(
         return;
     }
     let core = settings.to_core(gravity.0);
-    if *fluid.world().settings() == core {
+    let guards = settings.guards();
+    if *fluid.world().settings() == core && fluid.world().guards == guards {
         fluid.set_settings_error(None);
         return;
     }
-    let result = fluid.world_mut().set_settings(core);
+    // both or neither: a refused guard keeps the old settings too
+    let result = guards.validate("").and_then(|()| {
+        if *fluid.world().settings() != core {
+            fluid.world_mut().set_settings(core)?;
+        }
+        fluid.world_mut().guards = guards;
+        Ok(())
+    });
     match result {
         Ok(()) => fluid.set_settings_error(None),
         Err(e) => {

@@ -251,7 +251,10 @@ pub(crate) fn apply_scene_files(
     };
     file.pending = false;
     let world = asset.world.clone();
-    let settings = SphSettings::from_core(world.settings());
+    let settings = SphSettings {
+        max_separation_speed: world.guards.max_separation_speed,
+        ..SphSettings::from_core(world.settings())
+    };
     let gravity = world.settings().gravity;
     let effects = SphEffects::from_core(world.effects());
     let particles = world.len();

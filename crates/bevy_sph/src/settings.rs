@@ -2,6 +2,7 @@
 //! [`SphStepping`] (pause and single step).
 
 use bevy::prelude::*;
+use sph::guards::{DEFAULT_MAX_SEPARATION_SPEED, StepGuards};
 use sph::kernel::KernelKind;
 use sph::settings::{
     Aabb, SettingsError, SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel,
@@ -146,6 +147,10 @@ pub struct SphSettings {
     pub domain_max: Vec3,
     /// Most substeps per fixed step.
     pub max_substeps: u32,
+    /// Step guard: the most speed the pressure solve may give a particle (m/s);
+    /// `f32::INFINITY` turns it off. 10 m/s by default; a game that spawns fluid into a
+    /// collider sets it to its own flow speed. See [`sph::guards`].
+    pub max_separation_speed: f32,
 }
 
 impl Default for SphSettings {
@@ -259,6 +264,7 @@ impl SphSettings {
             domain_min: s.domain.min,
             domain_max: s.domain.max,
             max_substeps: s.max_substeps,
+            max_separation_speed: DEFAULT_MAX_SEPARATION_SPEED,
         };
         for solver in [
             SolverSettings::MULLER_DEFAULT,
@@ -323,9 +329,17 @@ impl SphSettings {
         .time_step;
     }
 
+    /// The step guards these stand for.
+    pub fn guards(&self) -> StepGuards {
+        StepGuards {
+            max_separation_speed: self.max_separation_speed,
+        }
+    }
+
     /// Checks these settings (with the given gravity) without applying them.
     pub fn validate(&self, gravity: Vec3) -> Result<(), SettingsError> {
-        self.to_core(gravity).validate()
+        self.to_core(gravity).validate()?;
+        self.guards().validate("")
     }
 }
 

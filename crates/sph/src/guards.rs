@@ -25,11 +25,13 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// Default [`StepGuards::max_separation_speed`]: off. Even 10 m/s (Unity's default
-/// depenetration velocity) changes a DFSPH dam break from a lattice start (its first solve
-/// throws a few corner particles faster than that, and the front then leaves the measured
-/// band of `tests/tests/dam_break.rs`), so a scene that spawns fluid into a collider opts in.
-pub const DEFAULT_MAX_SEPARATION_SPEED: f32 = f32::INFINITY;
+/// Default [`StepGuards::max_separation_speed`]: 10 m/s, the default maximum depenetration
+/// velocity of PhysX and Unity. Pressure-driven speeds of flows a game meets stay below it (a
+/// 5 m/s impact splashes at 9.9 m/s in `sph stability` case 7d; a dam-break front from a fluid
+/// started at the walls' rest gap, [`crate::sampling::WALL_REST_GAP`], is unchanged by it). A
+/// scene that spawns fluid into a collider sets it lower, to its own flow speed; `inf` turns
+/// the guard off.
+pub const DEFAULT_MAX_SEPARATION_SPEED: f32 = 10.0;
 
 /// Guards on the state of a step (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -97,6 +97,16 @@ const MERGE_DISTANCE: f32 = 0.49;
 /// band that only the edge samples cover.
 const INTERIOR_MARGIN: f32 = 0.5;
 
+/// Gap, in spacings, between a single-layer sampled wall and the first lattice layer of fluid
+/// at which that layer reads the rest density (measured with the default cubic-spline kernel,
+/// h = 2r, and the Akinci boundary volumes: at 1.0 spacing a face particle reads ρ/ρ0 = 1.064,
+/// an edge particle 1.110, a corner 1.148; at 1.1 spacings 0.999; at 1.15, 0.972).
+///
+/// Fill a tank's interior from `wall + WALL_REST_GAP · spacing` so the water starts at rest: a
+/// compressed start makes the solver push the wall layer off in its first step (DFSPH throws
+/// corner particles at several m/s). `tests/tests/hydrostatic.rs` checks the figure.
+pub const WALL_REST_GAP: f32 = 1.1;
+
 /// Closed box container (a tank): points on the six inner wall planes of the box [min, max],
 /// plus `layers - 1` more layers *outward* (each `spacing` further out), so walls can be thicker
 /// than one particle.

@@ -219,7 +219,7 @@ pub struct Scene {
     pub effects: Vec<EffectSpec>,
     /// Guards on the state of a step (see [`crate::guards`]): e.g.
     /// `guards: (max_separation_speed: 2.0)` for a scene that spawns fluid into a collider.
-    /// Off by default.
+    /// The defaults are [`StepGuards::default`] (separation speed 10 m/s).
     pub guards: StepGuards,
 }
 
@@ -462,11 +462,17 @@ mod tests {
     }
 
     #[test]
-    fn scenes_opt_in_to_the_separation_guard() {
+    fn scenes_set_the_separation_guard() {
         let scene: Scene = ron::from_str("(guards: (max_separation_speed: 2.0))").unwrap();
         assert_eq!(scene.build().unwrap().guards.max_separation_speed, 2.0);
         let world = Scene::default().build().unwrap();
-        assert!(!world.guards.limits_separation(), "off by default");
+        assert_eq!(world.guards.max_separation_speed, 10.0, "10 m/s by default");
+        assert!(world.guards.limits_separation());
+        let scene: Scene = ron::from_str("(guards: (max_separation_speed: inf))").unwrap();
+        assert!(
+            !scene.build().unwrap().guards.limits_separation(),
+            "inf: off"
+        );
         for bad in ["-1.0", "0.0", "NaN"] {
             let scene: Scene =
                 ron::from_str(&format!("(guards: (max_separation_speed: {bad}))")).unwrap();

@@ -26,10 +26,11 @@
 //! [`COMPRESSIBLE_DENSITY_BOUND_PCT`].
 //!
 //! Every case runs with the engine's step guards at their defaults (see `sph::guards`; the
-//! separation-speed guard is off by default), except the three that start overlapped (3b, 5,
-//! 6): a scene that spawns fluid into a collider sets the separation speed, as a game sets a
-//! rigid body's depenetration velocity, and these set it to their v_ref. What each guard did
-//! is in the notes.
+//! separation speed is 10 m/s by default), except the three that start overlapped (3b, 5, 6):
+//! a scene that spawns fluid into a collider sets the separation speed to its own flow speed,
+//! as a game sets a rigid body's depenetration velocity, and these set it to their v_ref. What
+//! each guard did is in the notes. Fluid starts at the walls' rest gap
+//! (`sph::sampling::WALL_REST_GAP`) or further, not compressed against them.
 
 use sph::boundary::{BoundaryId, BoundaryMotion, BoundarySet, Pose};
 use sph::emitter::lattice;
@@ -1447,8 +1448,10 @@ fn open_scene_recycles(solver: SolverKind) -> Outcome {
 fn resting_100k_steps(solver: SolverKind) -> Outcome {
     let r = 0.01;
     let d = 2.0 * r;
-    // a 5 × 5 spacing floor filled with 4 × 4 columns, 4 layers deep (8 cm)
-    let size = Vec3::new(5.0 * d, 8.0 * d, 5.0 * d);
+    // 4 × 4 columns, 4 layers deep (8 cm), the outer ones at the walls' rest gap
+    let gap = sampling::WALL_REST_GAP * d;
+    let width = 3.0 * d + 2.0 * gap;
+    let size = Vec3::new(width, 8.0 * d, width);
     let depth = 4.0 * d;
     let v_ref = (2.0 * G * depth).sqrt();
     let dt = 1.0e-3;
@@ -1457,7 +1460,7 @@ fn resting_100k_steps(solver: SolverKind) -> Outcome {
         ..settings(solver, r, v_ref)
     };
     let mut world = tank_world(s, size);
-    let n = add_block(&mut world, Vec3::splat(d), [4, 4, 4], Vec3::ZERO);
+    let n = add_block(&mut world, Vec3::splat(gap), [4, 4, 4], Vec3::ZERO);
     let mut m = Monitor::closed(v_ref);
     let region = in_box(size);
     // settle 10 s, then watch the remaining 90 000 steps
@@ -1728,8 +1731,8 @@ pub fn markdown(results: &[CaseResult], machine: &str, total_wall_s: f64) -> Str
          largest speed within {SPEED_BOUND_FACTOR} v_ref, no panic, and the case's own checks. \
          The compressible solvers' speed of sound is c = 10 v_ref (Monaghan 1994). The \
          engine's separation-speed guard (`sph::guards`: the pressure solve may not make a \
-         particle faster than `max_separation_speed`) is off by default and set to v_ref in \
-         the cases that start overlapped (3b, 5, 6).\n"
+         particle faster than `max_separation_speed`) is at its default, 10 m/s, and set to \
+         v_ref in the cases that start overlapped (3b, 5, 6).\n"
     );
     let _ = writeln!(
         s,
@@ -1775,13 +1778,31 @@ pub fn markdown(results: &[CaseResult], machine: &str, total_wall_s: f64) -> Str
              makes the test ask for the entry to be removed). The bounds were not widened for \
              them.\n"
         );
-        for r in failed {
+        for r in &failed {
             let _ = writeln!(
                 s,
                 "- **{} / {}**: {}.",
                 r.case,
                 r.solver,
                 r.failures.join("; ")
+            );
+        }
+        if failed
+            .iter()
+            .any(|r| r.case.starts_with("11 ") && r.solver == SolverKind::Muller2003.name())
+        {
+            let _ = writeln!(
+                s,
+                "\nWhy Müller 2003 does not rest (case 11): its pressure force between fluid \
+                 particles, V (p_i + p_j) / (2 ρ0 ρ̂_i ρ̂_j) ∇W (eq. 10 of the paper), is not the \
+                 variational form V (p_i/ρ̂_i² + p_j/ρ̂_j²) / ρ0 ∇W and does not conserve energy. \
+                 At a free surface a particle with ρ̂_i < 1 is pushed by p_j / (2 ρ̂_i ρ̂_j), which \
+                 grows as it moves out: a negative stiffness that feeds energy in. \
+                 `tests/tests/muller_force_form.rs` isolates it: WCSPH with the same linear \
+                 equation of state, clamp, walls, time step and viscosity (0.001 m²/s) settles \
+                 the same block to 1e-9 J per particle, Müller 2003 keeps it at 2e-3 J (0.8 m/s \
+                 rms). The report's solver is kept as the report wrote it; use WCSPH or DFSPH \
+                 for water that must come to rest."
             );
         }
     }

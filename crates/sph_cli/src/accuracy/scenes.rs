@@ -42,12 +42,9 @@ pub const LAYERS_Z: u32 = 4;
 /// B = 200 kPa +18.2 %); with twelve, fitted three spacings away from every side wall, it is
 /// −0.6 % and +3.4 %.
 pub const TANK_LAYERS_Z: u32 = 12;
-/// Distance of the outer fluid layers from the walls, in spacings. The Akinci boundary
-/// (one layer of boundary particles at the lattice spacing, cubic kernel, h = 4r) gives a
-/// wall-adjacent layer its rest density at 1.1 spacings (measured: ρ/ρ0 = 1.064 at 1.0,
-/// 0.999 at 1.1, 0.972 at 1.15), so the fluid starts at rest density instead of being pushed
-/// off the walls in the first steps.
-pub const WALL_GAP: f32 = 1.1;
+/// Distance of the outer fluid layers from the walls, in spacings: the walls' rest gap, so
+/// the fluid starts at rest density instead of being pushed off the walls in the first steps.
+pub const WALL_GAP: f32 = sph::sampling::WALL_REST_GAP;
 
 /// A curve of (T, Z) points.
 pub type Curve = Vec<(f64, f64)>;
