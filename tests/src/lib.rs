@@ -58,11 +58,3 @@ pub fn dfsph(density_pct: f32, divergence_pct: f32) -> SolverSettings {
         warm_start: true,
     }
 }
-
-/// A reference curve Z(T), linearly interpolated; None outside its range.
-pub fn interpolate(curve: &[(f64, f64)], t: f64) -> Option<f64> {
-    curve.windows(2).find_map(|w| {
-        let ((t0, z0), (t1, z1)) = (w[0], w[1]);
-        (t >= t0 && t <= t1).then(|| z0 + (z1 - z0) * (t - t0) / (t1 - t0))
-    })
-}

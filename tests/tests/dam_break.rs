@@ -2,39 +2,10 @@
 //! experiments of Koshizuka & Oka 1996 and Martin & Moyce 1952 (tests/data/dam_break_front.csv)
 //! within ±15 % for T = t·sqrt(2g/L) in [0.5, 2.5].
 
-use integration_tests::{dfsph, interpolate, tank_with_block_at};
+use integration_tests::{dfsph, tank_with_block_at};
 use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::prelude::*;
-
-/// A curve of (T, Z) points.
-type Curve = Vec<(f64, f64)>;
-
-/// The two reference series: Koshizuka & Oka 1996, Martin & Moyce 1952.
-fn reference() -> (Curve, Curve) {
-    let text = include_str!("../data/dam_break_front.csv");
-    let (mut ko, mut mm) = (Vec::new(), Vec::new());
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("series"))
-    {
-        let f: Vec<&str> = line.split(',').collect();
-        let point = (f[1].parse().unwrap(), f[2].parse().unwrap());
-        if f[0].starts_with("koshizuka") {
-            ko.push(point);
-        } else {
-            mm.push(point);
-        }
-    }
-    (ko, mm)
-}
-
-/// Edge of the bulk along an axis: the coordinate beyond which fewer than 0.5 % of the
-/// particles lie, plus r, minus the water's edge at the wall (r): splashes do not count.
-fn extent(world: &FluidWorld, axis: usize) -> f32 {
-    let mut xs: Vec<f32> = world.positions().iter().map(|p| p[axis]).collect();
-    xs.sort_by(f32::total_cmp);
-    xs[xs.len() - 1 - xs.len() / 200]
-}
+use sph_cli::accuracy::scenes::{extent, interpolate, reference};
 
 /// The surge front, measured from the back wall's water edge.
 fn front(world: &FluidWorld) -> f32 {

@@ -6,9 +6,9 @@
 //! V (p_i + p_j) / (2 ρ0 ρ̂_i ρ̂_j) ∇W, WCSPH the variational form V (p_i/ρ̂_i² + p_j/ρ̂_j²) / ρ0 ∇W
 //! (Monaghan 1992), which conserves energy. With B = ρ0 k / 2 the two agree at equal densities.
 //! They differ where neighbours' densities differ, as at a free surface: a surface particle i
-//! (ρ̂_i < 1, p_i = 0) is pushed by p_j / (2 ρ̂_i ρ̂_j), which grows as i moves out and its
-//! density falls — a negative stiffness that feeds energy into the fluid. The symmetric form's
-//! p_j / ρ̂_j² does not depend on ρ̂_i.
+//! (ρ̂_i < 1, p_i = 0) is pushed by p_j / (2 ρ̂_i ρ̂_j), which carries its own 1/ρ̂_i; the
+//! symmetric form's p_j / ρ̂_j² does not. Müller's pair forces are not the gradient of an
+//! energy, so they can do net work over an oscillation.
 //!
 //! Reference: a conservation law. With static walls, gravity and viscosity, no energy enters
 //! the fluid, so water left to settle must lose its kinetic energy. The symmetric form does;

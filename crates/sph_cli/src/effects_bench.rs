@@ -5,12 +5,14 @@
 //! buffers are sized) and is timed over the same number of steps. The configurations run
 //! interleaved, round after round, and the table reports medians over the rounds: each effect
 //! alone, all of them, the bare solver (no viscosity, no effect) and "all declared, all off"
-//! (every kind declared with zero coefficients), which must cost what the bare solver costs.
+//! (every kind declared with zero coefficients), which must cost what the bare solver costs,
+//! and the bare solver with the separation-speed guard off (what the guard costs).
 
 use crate::system::{busy_cpu_seconds, cpu_model, cpu_seconds, loadavg};
 use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::effects::{EffectKind, EffectSpec};
 use sph::emitter::lattice;
+use sph::guards::DEFAULT_MAX_SEPARATION_SPEED;
 use sph::prelude::*;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -34,7 +36,8 @@ impl Default for EffectsBenchOptions {
     fn default() -> Self {
         Self {
             particle_radius: 0.01,
-            repeats: 7,
+            // 7 rounds left ±10 % noise between equal configurations on this 2-core machine
+            repeats: 21,
             steps: 50,
             warmup_steps: 250,
             progress: true,
@@ -86,6 +89,8 @@ struct Config {
     name: &'static str,
     viscosity: ViscosityModel,
     effects: Vec<EffectSpec>,
+    /// The separation-speed guard (`sph::guards`); the engine's default but in one row.
+    max_separation_speed: f32,
 }
 
 fn configs() -> Vec<Config> {
@@ -109,26 +114,37 @@ fn configs() -> Vec<Config> {
         .map(EffectSpec::switched_off)
         .collect();
     let none = ViscosityModel::None;
+    let guard = DEFAULT_MAX_SEPARATION_SPEED;
     let one = |name, e| Config {
         name,
         viscosity: none,
         effects: vec![e],
+        max_separation_speed: guard,
     };
     vec![
         Config {
             name: "bare solver (nothing declared)",
             viscosity: none,
             effects: vec![],
+            max_separation_speed: guard,
         },
         Config {
             name: "all declared, all off",
             viscosity: none,
             effects: off,
+            max_separation_speed: guard,
+        },
+        Config {
+            name: "bare solver, separation guard off",
+            viscosity: none,
+            effects: vec![],
+            max_separation_speed: f32::INFINITY,
         },
         Config {
             name: "settings' viscosity (Standard)",
             viscosity: ViscosityModel::Standard,
             effects: vec![],
+            max_separation_speed: guard,
         },
         one("Viscosity (Standard)", standard),
         one(
@@ -145,6 +161,7 @@ fn configs() -> Vec<Config> {
             name: "all on (implicit viscosity)",
             viscosity: none,
             effects: vec![implicit(0.01), xsph, tension, vorticity, friction],
+            max_separation_speed: guard,
         },
     ]
 }
@@ -158,6 +175,12 @@ fn declared(c: &Config) -> String {
     for e in &c.effects {
         let s = ron::to_string(e).unwrap_or_else(|_| format!("{e:?}"));
         parts.push(s);
+    }
+    if c.max_separation_speed != DEFAULT_MAX_SEPARATION_SPEED {
+        parts.push(format!(
+            "guards.max_separation_speed: {}",
+            c.max_separation_speed
+        ));
     }
     if parts.is_empty() {
         "—".into()
@@ -235,6 +258,7 @@ pub fn run(opts: &EffectsBenchOptions) -> Result<EffectsBenchReport, String> {
             settings.viscosity = c.viscosity;
             settings.kinematic_viscosity = 0.01;
             world.set_settings(settings).map_err(|e| e.to_string())?;
+            world.guards.max_separation_speed = c.max_separation_speed;
             world
                 .set_effects(c.effects.clone())
                 .map_err(|e| format!("{}: {e}", c.name))?;
@@ -370,6 +394,15 @@ pub fn markdown(report: &EffectsBenchReport) -> String {
         100.0 * (off_min / bare_min - 1.0),
         median(&report.rows[1].effect_ms_per_step)
     );
+    let unguarded = median(&report.rows[2].ms_per_step);
+    let _ = writeln!(
+        s,
+        "\n*The separation-speed guard* (on by default, 10 m/s): the bare solver costs \
+         {bare:.2} ms/step with it and {unguarded:.2} without ({:+.1} %; fastest rounds \
+         {bare_min:.2} and {:.2}).",
+        100.0 * (bare / unguarded - 1.0),
+        fastest(&report.rows[2].ms_per_step)
+    );
     s
 }
 
@@ -388,12 +421,18 @@ mod tests {
         })
         .unwrap();
         assert_eq!(report.rows.len(), configs().len());
-        // nothing declared and everything off run no effect code and hold nothing
-        for row in &report.rows[..2] {
+        // nothing declared, everything off, and the bare solver without the separation guard
+        // run no effect code and hold nothing
+        for row in &report.rows[..3] {
             assert_eq!(row.effect_ms_per_step, vec![0.0], "{}", row.name);
             assert_eq!(row.effect_bytes, 0, "{}", row.name);
         }
-        for row in &report.rows[2..] {
+        assert!(
+            report.rows[2]
+                .declared
+                .contains("max_separation_speed: inf")
+        );
+        for row in &report.rows[3..] {
             assert!(row.effect_ms_per_step[0] > 0.0, "{}", row.name);
         }
         let md = markdown(&report);

@@ -1796,12 +1796,15 @@ pub fn markdown(results: &[CaseResult], machine: &str, total_wall_s: f64) -> Str
                 "\nWhy Müller 2003 does not rest (case 11): its pressure force between fluid \
                  particles, V (p_i + p_j) / (2 ρ0 ρ̂_i ρ̂_j) ∇W (eq. 10 of the paper), is not the \
                  variational form V (p_i/ρ̂_i² + p_j/ρ̂_j²) / ρ0 ∇W and does not conserve energy. \
-                 At a free surface a particle with ρ̂_i < 1 is pushed by p_j / (2 ρ̂_i ρ̂_j), which \
-                 grows as it moves out: a negative stiffness that feeds energy in. \
+                 Where neighbours' densities differ, as at a free surface, the pair force carries \
+                 the particle's own 1/ρ̂_i (a surface particle with p_i = 0 is pushed by \
+                 p_j / (2 ρ̂_i ρ̂_j), in the symmetric form by p_j / ρ̂_j²): the forces are not the \
+                 gradient of an energy, so they can do net work over an oscillation, and here \
+                 they do. \
                  `tests/tests/muller_force_form.rs` isolates it: WCSPH with the same linear \
                  equation of state, clamp, walls, time step and viscosity (0.001 m²/s) settles \
-                 the same block to 1e-9 J per particle, Müller 2003 keeps it at 2e-3 J (0.8 m/s \
-                 rms). The report's solver is kept as the report wrote it; use WCSPH or DFSPH \
+                 the same block to 1e-9 J per particle, Müller 2003 keeps it at up to 2e-3 J \
+                 (0.8 m/s rms). The report's solver is kept as the report wrote it; use WCSPH or DFSPH \
                  for water that must come to rest."
             );
         }

@@ -469,7 +469,8 @@ pub fn markdown(
          pressure is the density solve's (the divergence solve's share of the pressure force \
          is not in it). Fixed steps beyond the engine's bounds (a particle moving more than its \
          diameter, the speed of sound for the compressible solvers at a Courant number of 1, \
-         the explicit-viscosity bound) are split by the engine and the splits are counted. \
+         the explicit-viscosity bound) are split by the engine and the splits are counted. The \
+         separation-speed guard is off (a setting that throws particles shows as unstable). \
          Costs are wall times of nothing but `FluidWorld::advance`: the medians of the timing \
          passes, which replay each point's timed phase from a copy of its settled state after \
          all points were measured (interleaved, so that other load on the machine spreads over \

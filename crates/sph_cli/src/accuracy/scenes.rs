@@ -268,8 +268,12 @@ pub fn settings(
     }
 }
 
+/// A closed single-layer tank. The separation-speed guard is off: the sweep measures the
+/// solvers themselves, and a setting that throws particles is to show as unstable, not be
+/// clamped.
 fn tank_world(settings: SimulationSettings, size: Vec3) -> FluidWorld {
     let mut world = FluidWorld::new(settings).expect("valid settings");
+    world.guards.max_separation_speed = f32::INFINITY;
     let walls =
         sph::sampling::box_container(Vec3::ZERO, size, settings.spacing(), 1).expect("tank");
     world.add_boundary(BoundarySet::new(
@@ -282,8 +286,8 @@ fn tank_world(settings: SimulationSettings, size: Vec3) -> FluidWorld {
 }
 
 /// Edge of the bulk along an axis: the coordinate beyond which fewer than 0.5 % of the
-/// particles lie (splashes do not count).
-fn extent(world: &FluidWorld, axis: usize) -> f32 {
+/// particles lie (splashes do not count); 0 for no particles.
+pub fn extent(world: &FluidWorld, axis: usize) -> f32 {
     let mut xs: Vec<f32> = world.positions().iter().map(|p| p[axis]).collect();
     if xs.is_empty() {
         return 0.0;
