@@ -107,8 +107,8 @@ fn hydrostatic_tank_settles_and_bottom_pressure_is_rho_g_h() {
 }
 
 /// Densities ρ/ρ0 a lattice block reads before it moves, with its outer layers `gap` spacings
-/// from the single-layer walls of a tank that fits it exactly: (face, edge, corner) maxima over
-/// the particles that touch one, two and three walls.
+/// from the single-layer walls of a tank that fits it exactly: for the particles that touch
+/// one, two and three walls (face, edge, corner), the density furthest from ρ0.
 fn densities_at_wall_gap(gap: f32) -> (f32, f32, f32) {
     let r = 0.01;
     let d = 2.0 * r;
@@ -128,19 +128,16 @@ fn densities_at_wall_gap(gap: f32) -> (f32, f32, f32) {
         [counts, counts, counts],
     );
     world.step(1.0e-7); // densities are summed at the start of a step
-    let (mut face, mut edge, mut corner) = (0.0f32, 0.0f32, 0.0f32);
+    let mut worst = [1.0f32; 4]; // by the number of walls touched
     for (x, &rho) in world.positions().iter().zip(world.densities()) {
         let walls = (0..3)
             .filter(|&a| x[a] < gap * d + 0.5 * d || x[a] > size[a] - gap * d - 0.5 * d)
             .count();
-        match walls {
-            1 => face = face.max(rho),
-            2 => edge = edge.max(rho),
-            3 => corner = corner.max(rho),
-            _ => {}
+        if (rho - 1.0).abs() > (worst[walls] - 1.0).abs() {
+            worst[walls] = rho;
         }
     }
-    (face, edge, corner)
+    (worst[1], worst[2], worst[3])
 }
 
 #[test]

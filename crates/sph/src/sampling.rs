@@ -99,7 +99,7 @@ const INTERIOR_MARGIN: f32 = 0.5;
 
 /// Gap, in spacings, between a single-layer sampled wall and the first lattice layer of fluid
 /// at which that layer reads the rest density (measured with the default cubic-spline kernel,
-/// h = 2r, and the Akinci boundary volumes: at 1.0 spacing a face particle reads ρ/ρ0 = 1.064,
+/// h = 4r, and the Akinci boundary volumes: at 1.0 spacing a face particle reads ρ/ρ0 = 1.064,
 /// an edge particle 1.110, a corner 1.148; at 1.1 spacings 0.999; at 1.15, 0.972).
 ///
 /// Fill a tank's interior from `wall + WALL_REST_GAP · spacing` so the water starts at rest: a
