@@ -4,7 +4,9 @@
 use integration_tests::{dfsph, tank_with_block, tank_with_walls};
 use sph::prelude::*;
 
-fn sloshing_box(solver: SolverSettings, layers: u32) -> (usize, usize, f32) {
+/// Runs the sloshing box; returns (most particles outside at once, particles lost, largest
+/// mean density error, substeps the engine reported too soft for the flow).
+fn sloshing_box(solver: SolverSettings, layers: u32) -> (usize, usize, f32, u32) {
     let r = 0.02;
     let d = 2.0 * r;
     let settings = SimulationSettings {
@@ -20,6 +22,7 @@ fn sloshing_box(solver: SolverSettings, layers: u32) -> (usize, usize, f32) {
     }
     let mut outside = 0;
     let mut max_err: f32 = 0.0;
+    let mut too_soft = 0;
     for f in 0..180 {
         let angle = f as f32 * 0.05;
         let mut s = *world.settings();
@@ -27,6 +30,7 @@ fn sloshing_box(solver: SolverSettings, layers: u32) -> (usize, usize, f32) {
         world.set_settings(s).unwrap();
         let fs = world.advance(1.0 / 60.0);
         max_err = max_err.max(fs.last.density_error_avg);
+        too_soft += fs.too_soft;
         outside = outside.max(
             world
                 .positions()
@@ -35,32 +39,46 @@ fn sloshing_box(solver: SolverSettings, layers: u32) -> (usize, usize, f32) {
                 .count(),
         );
     }
-    (outside, 448 - world.len(), max_err)
+    (outside, 448 - world.len(), max_err, too_soft)
 }
 
 #[test]
 fn closed_box_keeps_every_particle_inside_dfsph() {
-    let (outside, lost, err) = sloshing_box(dfsph(0.1, 0.1), 1);
+    let (outside, lost, err, too_soft) = sloshing_box(dfsph(0.1, 0.1), 1);
     assert_eq!((outside, lost), (0, 0), "particles outside the box / lost");
     assert!(err < 0.01, "mean density error {err}");
+    assert_eq!(too_soft, 0, "DFSPH is incompressible: never too soft");
 }
 
 #[test]
 fn closed_box_keeps_every_particle_inside_wcsph() {
     // WCSPH must be stiff enough for the flow: the usual rule c ≥ 10 v_max (1 % compression)
-    // with v_max ≈ 4 m/s gives c = 40 m/s, B = ρ0 c² / γ ≈ 2.3e5 Pa. At the benchmark's 5e4 Pa
-    // (c = 19 m/s) 7 of the 448 particles leak through the single-layer walls in this test.
-    let wcsph = SolverSettings::Wcsph {
-        stiffness: 2.3e5,
+    // with v_max ≈ 4 m/s gives c = 40 m/s, B = ρ0 c² / γ ≈ 2.3e5 Pa.
+    let wcsph = |stiffness| SolverSettings::Wcsph {
+        stiffness,
         exponent: 7.0,
     };
-    let (outside, lost, _) = sloshing_box(wcsph, 1);
+    let (outside, lost, _, _) = sloshing_box(wcsph(2.3e5), 1);
     assert_eq!((outside, lost), (0, 0), "particles outside the box / lost");
 }
 
 #[test]
+fn a_too_soft_wcsph_leaks_and_the_engine_says_so() {
+    // at the benchmark's 5e4 Pa (c = 19 m/s) particles leak through the single-layer walls,
+    // and the frames report the substeps where the flow outran a tenth of c
+    let soft = SolverSettings::Wcsph {
+        stiffness: 5.0e4,
+        exponent: 7.0,
+    };
+    let (outside, lost, _, too_soft) = sloshing_box(soft, 1);
+    eprintln!("B = 5e4 Pa: {outside} outside, {lost} lost, {too_soft} substeps too soft");
+    assert!(outside + lost > 0, "expected leaks at this stiffness");
+    assert!(too_soft > 0, "the leak came unannounced");
+}
+
+#[test]
 fn closed_box_keeps_every_particle_inside_muller2003() {
-    let (outside, lost, _) = sloshing_box(SolverSettings::MULLER_DEFAULT, 1);
+    let (outside, lost, _, _) = sloshing_box(SolverSettings::MULLER_DEFAULT, 1);
     assert_eq!((outside, lost), (0, 0), "particles outside the box / lost");
 }
 

@@ -534,6 +534,18 @@ fn live_figures(
             ));
             ui.end_row();
         }
+        if f.too_soft > 0 {
+            ui.label("too soft");
+            ui.colored_label(
+                egui::Color32::from_rgb(230, 180, 60),
+                format!(
+                    "{} of {} substeps: the water outran a tenth of the speed of sound; \
+                     raise the stiffness or use DFSPH",
+                    f.too_soft, f.substeps
+                ),
+            );
+            ui.end_row();
+        }
     });
     let ms: Vec<[f64; 2]> = history
         .samples

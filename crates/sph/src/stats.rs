@@ -116,6 +116,11 @@ pub struct StepStats {
     pub times: PhaseTimes,
 }
 
+/// Mach number above which a compressible solver counts as too soft for the flow
+/// ([`FrameStats::too_soft`]): density varies as the Mach number squared, and the usual rule
+/// c ≥ 10 v keeps it near 1 % (Monaghan 1994, "Simulating free surface flows with SPH").
+pub const SOFT_MACH: f32 = 0.1;
+
 /// Statistics of one call of `advance` (a frame made of substeps).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct FrameStats {
@@ -144,6 +149,12 @@ pub struct FrameStats {
     /// [`StepStats::pressure_clamped`]).
     #[serde(default)]
     pub pressure_clamped: usize,
+    /// Substeps of a compressible solver (Müller 2003, WCSPH) whose fastest particle moved
+    /// faster than [`SOFT_MACH`] times the solver's speed of sound: the stiffness is too low
+    /// for the flow, compression grows beyond about 1 % and single-layer walls can leak
+    /// (raise the stiffness until c ≥ v / [`SOFT_MACH`]). Always 0 for DFSPH.
+    #[serde(default)]
+    pub too_soft: u32,
     /// Particles removed by kill volumes or the domain, over all substeps.
     pub removed: usize,
     /// Sum of pressure iterations over the substeps.

@@ -11,7 +11,7 @@ use crate::neighbors::{DensityFields, NeighborLists};
 use crate::particles::Particles;
 use crate::settings::{SettingsError, SimulationSettings, TimeStepMode, check};
 use crate::solver::{Fields, PressureSolver, Solver, StepContext};
-use crate::stats::{FrameStats, StepStats};
+use crate::stats::{FrameStats, SOFT_MACH, StepStats};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -337,6 +337,11 @@ impl FluidWorld {
             return frame;
         }
         let max_substeps = self.settings.max_substeps;
+        // above this speed a compressible solver is too soft for the flow (FrameStats::too_soft)
+        let soft_speed = self
+            .solver
+            .sound_speed(self.settings.rest_density)
+            .map_or(f32::INFINITY, |c| SOFT_MACH * c);
         match self.settings.time_step {
             TimeStepMode::Fixed { dt } => {
                 self.fixed_remainder += frame_time as f64;
@@ -366,7 +371,7 @@ impl FluidWorld {
                     };
                     for _ in 0..parts {
                         let s = self.step(dt / parts as f32);
-                        record(&mut frame, &s);
+                        record(&mut frame, &s, soft_speed);
                     }
                     self.fixed_remainder -= dt as f64;
                 }
@@ -394,7 +399,7 @@ impl FluidWorld {
                     let n = (remaining / dt).ceil().max(1.0);
                     let dt = (remaining / n) as f32;
                     let s = self.step(dt);
-                    record(&mut frame, &s);
+                    record(&mut frame, &s, soft_speed);
                     remaining -= dt as f64;
                 }
             }
@@ -689,8 +694,9 @@ fn collider_speed(c: &Collider) -> f32 {
     if speed.is_finite() { speed } else { 0.0 }
 }
 
-fn record(frame: &mut FrameStats, s: &StepStats) {
+fn record(frame: &mut FrameStats, s: &StepStats, soft_speed: f32) {
     frame.substeps += 1;
+    frame.too_soft += u32::from(s.max_speed > soft_speed);
     frame.density_error_avg_peak = frame.density_error_avg_peak.max(s.density_error_avg);
     frame.density_error_max_peak = frame.density_error_max_peak.max(s.density_error_max);
     frame.max_speed = frame.max_speed.max(s.max_speed);

@@ -251,6 +251,7 @@ struct Monitor {
     cfl_clamped: u64,
     splits: u64,
     viscosity_limited: u64,
+    too_soft: u64,
     solver_capped: u64,
     pressure_clamped: u64,
     pressure_iterations: u64,
@@ -293,6 +294,7 @@ impl Monitor {
             cfl_clamped: 0,
             splits: 0,
             viscosity_limited: 0,
+            too_soft: 0,
             solver_capped: 0,
             pressure_clamped: 0,
             pressure_iterations: 0,
@@ -310,6 +312,7 @@ impl Monitor {
         self.cfl_clamped += frame.cfl_clamped as u64;
         self.splits += frame.fixed_step_splits as u64;
         self.viscosity_limited += frame.viscosity_limited as u64;
+        self.too_soft += frame.too_soft as u64;
         self.solver_capped += frame.solver_capped as u64;
         self.pressure_clamped += frame.pressure_clamped as u64;
         self.pressure_iterations += frame.pressure_iterations as u64;
@@ -490,6 +493,7 @@ impl Outcome {
             ("viscosity-limited", m.viscosity_limited as f64),
             ("solver at its cap", m.solver_capped as f64),
             ("separation-speed clamps", m.pressure_clamped as f64),
+            ("too soft (v > c/10)", m.too_soft as f64),
         ]
         .iter()
         .filter(|(_, n)| *n > 0.0)
@@ -1819,7 +1823,8 @@ pub fn markdown(results: &[CaseResult], machine: &str, total_wall_s: f64) -> Str
         s,
         "The step guards the runs exercise (in the notes): `cfl_clamped` (the CFL bound wanted \
          less than dt_min, or a fixed step needed more than 1000 parts), `fixed_step_splits`, \
-         `viscosity_limited`, `solver_capped` (DFSPH stopped at its iteration cap), \
+         `viscosity_limited`, `solver_capped` (DFSPH stopped at its iteration cap), `too_soft` \
+         (a compressible solver's fastest particle above a tenth of its speed of sound), \
          `pressure_clamped` (separation-speed clamps: velocities the pressure solve would have \
          raised beyond the separation speed), `dropped` (time beyond max_substeps), \
          `non_finite` (quarantined particles); all are fields of `FrameStats`."
