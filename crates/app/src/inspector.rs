@@ -516,22 +516,32 @@ fn live_figures(
         ui.label("FPS");
         ui.label(format!("{fps:.1}"));
         ui.end_row();
-        if f.viscosity_limited > 0
-            || f.cfl_clamped > 0
-            || f.dropped > 0.0
-            || f.pressure_clamped > 0
-            || f.solver_capped > 0
-        {
+        // what the step guards did this frame, the ones that acted
+        let guards: Vec<String> = [
+            (
+                f.viscosity_limited > 0,
+                format!("{} viscosity-limited", f.viscosity_limited),
+            ),
+            (f.cfl_clamped > 0, format!("{} CFL-clamped", f.cfl_clamped)),
+            (
+                f.dropped > 0.0,
+                format!("{:.1} ms dropped", f.dropped * 1e3),
+            ),
+            (
+                f.pressure_clamped > 0,
+                format!("{} separation clamps", f.pressure_clamped),
+            ),
+            (
+                f.solver_capped > 0,
+                format!("{} solves at the cap", f.solver_capped),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(acted, what)| acted.then_some(what))
+        .collect();
+        if !guards.is_empty() {
             ui.label("step guards");
-            ui.label(format!(
-                "{} viscosity-limited, {} CFL-clamped, {:.1} ms dropped, {} separation \
-                 clamps, {} solves at the iteration cap",
-                f.viscosity_limited,
-                f.cfl_clamped,
-                f.dropped * 1e3,
-                f.pressure_clamped,
-                f.solver_capped
-            ));
+            ui.label(guards.join(", "));
             ui.end_row();
         }
         if f.too_soft > 0 {
