@@ -175,7 +175,15 @@
 //! radii the default ν = 0.01 m²/s forces tiny substeps: use ν ≈ 1e-3 m²/s. Past
 //! `max_substeps` per fixed step the remaining time is dropped.
 //!
+//! `max_separation_speed` (10 m/s by default, `f32::INFINITY` for off) keeps fluid spawned into
+//! a collider from exploding: the pressure solve may not make a particle faster than that (see
+//! [`sph::guards`](crate::core::guards)); [`FrameStats::pressure_clamped`] counts what it
+//! scaled back. For the compressible solvers [`FrameStats::too_soft`] counts substeps whose
+//! flow outran a tenth of the speed of sound: raise the stiffness, or walls may leak.
+//!
 //! [`FrameStats::viscosity_limited`]: crate::core::stats::FrameStats::viscosity_limited
+//! [`FrameStats::pressure_clamped`]: crate::core::stats::FrameStats::pressure_clamped
+//! [`FrameStats::too_soft`]: crate::core::stats::FrameStats::too_soft
 //!
 //! ```
 //! use bevy::prelude::*;
