@@ -6,9 +6,22 @@ use sph::prelude::*;
 
 #[test]
 fn hydrostatic_tank_settles_and_bottom_pressure_is_rho_g_h() {
+    hydrostatic_tank(0.005, 0.05);
+}
+
+/// At a game's tolerance (0.05 %) the pressure is not converged: measured, the gradient is
+/// 0.85 and the bottom pressure 0.78 of hydrostatics. Reported is the pressure both DFSPH
+/// solves applied; the density solve's share alone was 0.71 and 0.65 here, outside this bound.
+#[test]
+fn hydrostatic_pressure_at_a_loose_tolerance_is_what_both_solves_applied() {
+    hydrostatic_tank(0.05, 0.25);
+}
+
+/// Settles the tank with DFSPH at `tolerance_pct` and checks the pressure gradient and the
+/// bottom pressure against ρ g h, within the fraction `bound`.
+fn hydrostatic_tank(tolerance_pct: f32, bound: f64) {
     let r = 0.02;
     let d = 2.0 * r;
-    let tolerance_pct = 0.005;
     let settings = SimulationSettings {
         particle_radius: r,
         solver: dfsph(tolerance_pct, 0.1),
@@ -89,11 +102,11 @@ fn hydrostatic_tank_settles_and_bottom_pressure_is_rho_g_h() {
          rho g h {expected_bottom:.1} Pa (ratio {bottom_ratio:.4}); wall-adjacent layer itself: ratio {raw_ratio:.4}"
     );
     assert!(
-        (slope_ratio - 1.0).abs() < 0.05,
+        (slope_ratio - 1.0).abs() < bound,
         "pressure gradient ratio {slope_ratio}"
     );
     assert!(
-        (bottom_ratio - 1.0).abs() < 0.05,
+        (bottom_ratio - 1.0).abs() < bound,
         "bottom pressure ratio {bottom_ratio}"
     );
     // at rest: no particle faster than 5 % of the shallow-water wave speed sqrt(g h)

@@ -208,14 +208,24 @@ impl PressureSolver for Dfsph {
         ctx.stats.pressure_iterations = iterations;
         ctx.stats.solver_density_error = error;
         ctx.stats.pressure_hit_max_iterations = capped;
+        // The step's pressure is what both solves applied: each adds −dt Σ V (κ_i + κ_j) ∇W to
+        // the velocities, so the acceleration of the step is that of κ_density + κ_divergence,
+        // and p = ρ0 ρ̂² κ. (The density solve's κ alone falls short of hydrostatics wherever
+        // the divergence solve carries part of the load: by about 30 % at 0.05 %.)
         let rho0 = ctx.rest_density;
-        for ((p, &k), &rho) in ctx
+        let divergence: &[f32] = if self.divergence_solve {
+            &*ctx.divergence_kappa
+        } else {
+            &[]
+        };
+        for (i, (p, &rho)) in ctx
             .fields
             .pressure
             .iter_mut()
-            .zip(ctx.pressure_kappa.iter())
             .zip(&ctx.fields.density)
+            .enumerate()
         {
+            let k = ctx.pressure_kappa[i] + divergence.get(i).copied().unwrap_or(0.0);
             *p = k * rho0 * rho * rho;
         }
     }
