@@ -1,6 +1,5 @@
 //! Shared helpers of the integration tests (the tests themselves are in `tests/`).
 
-use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::emitter::lattice;
 use sph::prelude::*;
 
@@ -33,14 +32,7 @@ pub fn tank_with_walls(
     layers: u32,
 ) -> FluidWorld {
     let d = settings.spacing();
-    let mut world = FluidWorld::new(settings).expect("valid settings");
-    let walls = sph::sampling::box_container(Vec3::ZERO, size, d, layers).expect("tank sampling");
-    world.add_boundary(BoundarySet::new(
-        "tank",
-        BoundaryMotion::Static,
-        walls,
-        Pose::default(),
-    ));
+    let mut world = sph_cli::tank::tank_world_with_layers(settings, size, layers);
     let pts = lattice(first, counts, d);
     world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
     world

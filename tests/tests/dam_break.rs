@@ -3,9 +3,8 @@
 //! within ±15 % for T = t·sqrt(2g/L) in [0.5, 2.5].
 
 use integration_tests::{dfsph, tank_with_block_at};
-use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::prelude::*;
-use sph_cli::accuracy::scenes::{extent, interpolate, reference};
+use sph_cli::accuracy::scenes::{extent, gate, interpolate, reference};
 
 /// The surge front, measured from the back wall's water edge.
 fn front(world: &FluidWorld) -> f32 {
@@ -36,19 +35,8 @@ fn run_dam_break(solver: SolverSettings) -> Vec<(f64, f64)> {
     let first = Vec3::new(2.0 * d, 2.0 * d, gap);
     let mut world = tank_with_block_at(settings, Vec3::new(1.0, 0.6, depth), first, [nx, ny, nz]);
     let gate_x = (nx + 1) as f32 * d + gap;
-    let layers = nz + 2; // gate samples across the depth, no further apart than d
-    let gate: Vec<Vec3> = (0..=60)
-        .flat_map(|j| {
-            (0..=layers)
-                .map(move |k| Vec3::new(gate_x, j as f32 * d, k as f32 * depth / layers as f32))
-        })
-        .collect();
-    let gate = world.add_boundary(BoundarySet::new(
-        "gate",
-        BoundaryMotion::Static,
-        gate,
-        Pose::default(),
-    ));
+    // gate samples across the depth no further apart than d
+    let gate = world.add_boundary(gate(gate_x, 0.6, depth, nz + 2, d));
     for _ in 0..150 {
         world.advance(0.002);
     }

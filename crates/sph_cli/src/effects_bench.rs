@@ -9,7 +9,6 @@
 //! and the bare solver with the separation-speed guard off (what the guard costs).
 
 use crate::system::{busy_cpu_seconds, cpu_model, cpu_seconds, loadavg};
-use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::effects::{EffectKind, EffectSpec};
 use sph::emitter::lattice;
 use sph::guards::DEFAULT_MAX_SEPARATION_SPEED;
@@ -200,15 +199,7 @@ fn dam_break(r: f32) -> FluidWorld {
         time_step: TimeStepMode::Fixed { dt: 0.001 },
         ..Default::default()
     };
-    let mut world = FluidWorld::new(settings).expect("valid settings");
-    let tank = Vec3::new(80.0, 40.0, 15.0) * d;
-    let walls = sph::sampling::box_container(Vec3::ZERO, tank, d, 1).expect("tank");
-    world.add_boundary(BoundarySet::new(
-        "tank",
-        BoundaryMotion::Static,
-        walls,
-        Pose::default(),
-    ));
+    let mut world = crate::tank::tank_world(settings, Vec3::new(80.0, 40.0, 15.0) * d);
     let block = lattice(Vec3::splat(2.0 * d), [25, 25, 12], d);
     world.add_particles(block.into_iter().map(|p| (p, Vec3::ZERO)));
     world

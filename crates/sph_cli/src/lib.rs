@@ -8,3 +8,4 @@ pub mod effects_bench;
 pub mod scene_file;
 pub mod stability;
 pub mod system;
+pub mod tank;

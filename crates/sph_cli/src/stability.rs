@@ -32,6 +32,7 @@
 //! each guard did is in the notes. Fluid starts at the walls' rest gap
 //! (`sph::sampling::WALL_REST_GAP`) or further, not compressed against them.
 
+use crate::tank::tank_world;
 use sph::boundary::{BoundaryId, BoundaryMotion, BoundarySet, Pose};
 use sph::emitter::lattice;
 use sph::prelude::*;
@@ -542,19 +543,6 @@ fn settings(solver: SolverKind, r: f32, v_ref: f32) -> SimulationSettings {
         solver: solver.settings(v_ref),
         ..Default::default()
     }
-}
-
-/// A world with a closed tank of boundary particles, inner walls at [0, size].
-fn tank_world(settings: SimulationSettings, size: Vec3) -> FluidWorld {
-    let mut world = FluidWorld::new(settings).expect("valid settings");
-    let walls = sampling::box_container(Vec3::ZERO, size, settings.spacing(), 1).expect("tank");
-    world.add_boundary(BoundarySet::new(
-        "tank",
-        BoundaryMotion::Static,
-        walls,
-        Pose::default(),
-    ));
-    world
 }
 
 /// Adds a lattice block (spacing 2r) starting at `first`; returns how many were added.

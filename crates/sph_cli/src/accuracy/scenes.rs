@@ -272,17 +272,22 @@ pub fn settings(
 /// solvers themselves, and a setting that throws particles is to show as unstable, not be
 /// clamped.
 fn tank_world(settings: SimulationSettings, size: Vec3) -> FluidWorld {
-    let mut world = FluidWorld::new(settings).expect("valid settings");
+    let mut world = crate::tank::tank_world(settings, size);
     world.guards.max_separation_speed = f32::INFINITY;
-    let walls =
-        sph::sampling::box_container(Vec3::ZERO, size, settings.spacing(), 1).expect("tank");
-    world.add_boundary(BoundarySet::new(
-        "tank",
-        BoundaryMotion::Static,
-        walls,
-        Pose::default(),
-    ));
     world
+}
+
+/// The dam's gate: a static plane of boundary particles at x = `x`, rows `spacing` apart from
+/// the floor to `height`, `z_steps` equal steps across the tank's `depth`.
+pub fn gate(x: f32, height: f32, depth: f32, z_steps: u32, spacing: f32) -> BoundarySet {
+    let rows = (height / spacing).ceil() as u32;
+    let points = (0..=rows)
+        .flat_map(|j| {
+            (0..=z_steps)
+                .map(move |k| Vec3::new(x, j as f32 * spacing, depth * k as f32 / z_steps as f32))
+        })
+        .collect();
+    BoundarySet::new("gate", BoundaryMotion::Static, points, Pose::default())
 }
 
 /// Edge of the bulk along an axis: the coordinate beyond which fewer than 0.5 % of the
@@ -444,19 +449,7 @@ pub fn dam_break(
     );
     let n0 = world.len();
     let gate_x = first.x + ((nx - 1) as f32 + WALL_GAP) * d;
-    let rows = (size.y / d).ceil() as u32;
-    let gate: Vec<Vec3> = (0..=rows)
-        .flat_map(|j| {
-            (0..=nz + 1)
-                .map(move |k| Vec3::new(gate_x, j as f32 * d, size.z * k as f32 / (nz + 1) as f32))
-        })
-        .collect();
-    let gate = world.add_boundary(BoundarySet::new(
-        "gate",
-        BoundaryMotion::Static,
-        gate,
-        Pose::default(),
-    ));
+    let gate = world.add_boundary(gate(gate_x, size.y, size.z, nz + 1, d));
     let mut watch = Watch::new(speed_bound(ny as f32 * d), wall_cap_s);
     let mut out = DamResult {
         particles: n0,
