@@ -1,0 +1,221 @@
+//! The GPU buffers of a world, their bind group, and the device limits they must fit.
+
+use crate::error::GpuError;
+use crate::params::{Params, slot};
+use crate::pipelines::{SCAN_BLOCK, WORKGROUP, groups};
+
+/// Bindings of the layout (binding 0 the uniform block, 1.. storage buffers).
+pub(crate) const BINDINGS: u32 = 21;
+
+/// Storage buffers bound at once (`max_storage_buffers_per_shader_stage` must allow them).
+pub(crate) const STORAGE_BUFFERS: u32 = BINDINGS - 1;
+
+/// Sizes of a world's buffers.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sizes {
+    /// Fluid particle capacity.
+    pub capacity: u32,
+    /// Buckets T (the tables hold T + 1 entries).
+    pub table: u32,
+    /// Boundary particles.
+    pub boundary: u32,
+}
+
+impl Sizes {
+    fn scan_blocks(&self) -> u32 {
+        (self.table + 1).div_ceil(SCAN_BLOCK)
+    }
+
+    /// Checks the sizes against the device's limits; the error names the limit and the
+    /// particle count.
+    pub(crate) fn check(&self, limits: &wgpu::Limits, particles: usize) -> Result<(), GpuError> {
+        let exceeded = |limit, needed: u64, allowed: u64| {
+            if needed > allowed {
+                Err(GpuError::LimitExceeded {
+                    limit,
+                    needed,
+                    allowed,
+                    particles,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        let largest = [
+            16 * self.capacity as u64,
+            4 * (self.table as u64 + 1),
+            16 * self.boundary.max(1) as u64,
+        ]
+        .into_iter()
+        .max()
+        .unwrap_or(0);
+        exceeded(
+            "max_storage_buffer_binding_size",
+            largest,
+            limits.max_storage_buffer_binding_size,
+        )?;
+        exceeded("max_buffer_size", largest, limits.max_buffer_size)?;
+        exceeded(
+            "max_storage_buffers_per_shader_stage",
+            STORAGE_BUFFERS as u64,
+            limits.max_storage_buffers_per_shader_stage as u64,
+        )?;
+        let dispatch = groups(self.capacity)
+            .max(groups(self.table + 1))
+            .max(self.scan_blocks());
+        exceeded(
+            "max_compute_workgroups_per_dimension",
+            dispatch as u64,
+            limits.max_compute_workgroups_per_dimension as u64,
+        )?;
+        exceeded(
+            "max_compute_invocations_per_workgroup",
+            WORKGROUP as u64,
+            limits.max_compute_invocations_per_workgroup as u64,
+        )?;
+        exceeded(
+            "max_compute_workgroup_size_x",
+            WORKGROUP as u64,
+            limits.max_compute_workgroup_size_x as u64,
+        )?;
+        // shared_a (vec4 × WG), shared_u (u32 × WG), shared_flag
+        exceeded(
+            "max_compute_workgroup_storage_size",
+            (WORKGROUP * 20 + 4) as u64,
+            limits.max_compute_workgroup_storage_size as u64,
+        )?;
+        exceeded(
+            "max_uniform_buffer_binding_size",
+            std::mem::size_of::<Params>() as u64,
+            limits.max_uniform_buffer_binding_size,
+        )
+    }
+}
+
+/// Every buffer of a world.
+pub(crate) struct Buffers {
+    pub params: wgpu::Buffer,
+    pub pos: wgpu::Buffer,
+    pub vel: wgpu::Buffer,
+    pub kappa: wgpu::Buffer,
+    pub ids: wgpu::Buffer,
+    pub spos: wgpu::Buffer,
+    pub svel: wgpu::Buffer,
+    pub skappa: wgpu::Buffer,
+    pub sids: wgpu::Buffer,
+    pub fields: wgpu::Buffer,
+    pub vtmp: wgpu::Buffer,
+    pub bpos: wgpu::Buffer,
+    pub bvel: wgpu::Buffer,
+    pub bstart: wgpu::Buffer,
+    pub control: wgpu::Buffer,
+    /// Mappable copy of `control`.
+    pub control_staging: wgpu::Buffer,
+    pub bind_group: wgpu::BindGroup,
+}
+
+impl Buffers {
+    /// Creates the buffers (contents zero) and their bind group.
+    pub(crate) fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, s: Sizes) -> Self {
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
+        let make = |label: &str, bytes: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let cap = s.capacity.max(1) as u64;
+        let cells = s.table as u64 + 1;
+        let nb = s.boundary.max(1) as u64;
+        let params = make(
+            "params",
+            std::mem::size_of::<Params>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let pos = make("pos", 16 * cap, storage);
+        let vel = make("vel", 16 * cap, storage);
+        let kappa = make("kappa", 8 * cap, storage);
+        let ids = make("ids", 4 * cap, storage);
+        let spos = make("spos", 16 * cap, storage);
+        let svel = make("svel", 16 * cap, storage);
+        let skappa = make("skappa", 8 * cap, storage);
+        let sids = make("sids", 4 * cap, storage);
+        let cell_count = make("cell_count", 4 * cells, storage);
+        let cell_start = make("cell_start", 4 * cells, storage);
+        let pkey = make("pkey", 8 * cap, storage);
+        let fields = make("fields", 16 * cap, storage);
+        let delta = make("delta", 4 * cap, storage);
+        let vtmp = make("vtmp", 16 * cap, storage);
+        let bpos = make("bpos", 16 * nb, storage);
+        let bvel = make("bvel", 16 * nb, storage);
+        let bstart = make("bstart", 4 * cells, storage);
+        let partials = make("partials", 16 * groups(cap as u32) as u64, storage);
+        let control = make("control", 4 * slot::COUNT as u64, storage);
+        let scan_sums = make("scan_sums", 4 * s.scan_blocks() as u64, storage);
+        let control_staging = make(
+            "control_staging",
+            4 * slot::COUNT as u64,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        let bound = [
+            &params,
+            &pos,
+            &vel,
+            &kappa,
+            &ids,
+            &spos,
+            &svel,
+            &skappa,
+            &sids,
+            &cell_count,
+            &cell_start,
+            &pkey,
+            &fields,
+            &delta,
+            &vtmp,
+            &bpos,
+            &bvel,
+            &bstart,
+            &partials,
+            &control,
+            &scan_sums,
+        ];
+        debug_assert_eq!(bound.len() as u32, BINDINGS);
+        let entries: Vec<wgpu::BindGroupEntry> = bound
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sph_gpu"),
+            layout,
+            entries: &entries,
+        });
+        Self {
+            params,
+            pos,
+            vel,
+            kappa,
+            ids,
+            spos,
+            svel,
+            skappa,
+            sids,
+            fields,
+            vtmp,
+            bpos,
+            bvel,
+            bstart,
+            control,
+            control_staging,
+            bind_group,
+        }
+    }
+}

@@ -1,0 +1,943 @@
+//! The GPU world: a [`FluidWorld`]'s particles, boundaries and settings on the device, and
+//! the step that advances them there.
+
+use crate::buffers::{Buffers, Sizes};
+use crate::context::GpuContext;
+use crate::error::GpuError;
+use crate::grid::{sort_boundary, table_size};
+use crate::params::{MAX_KILL_VOLUMES, Params, slot};
+use crate::pipelines::{Pass, Pipelines, SCAN_BLOCK, groups};
+use glam::Vec3;
+use sph::emitter::{EmitterState, KillVolume};
+use sph::guards::StepGuards;
+use sph::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
+use sph::scene::Scene;
+use sph::settings::{SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel};
+use sph::stats::{FrameStats, SOFT_MACH, StepStats};
+use sph::world::{FluidWorld, MAX_FIXED_SPLIT, StepLimits, VISCOUS_NUMBER};
+use std::time::Instant;
+
+/// Iterations encoded between two convergence checks once the first check (after as many
+/// iterations as the previous step needed) found the solve not converged. See the crate
+/// documentation for the measurement behind it.
+pub const CHECK_EVERY: u32 = 4;
+
+/// The pressure solvers the GPU runs.
+#[derive(Debug, Clone, Copy)]
+enum GpuSolver {
+    Dfsph {
+        divergence_solve: bool,
+        warm_start: bool,
+    },
+    Wcsph {
+        stiffness: f32,
+        exponent: f32,
+    },
+}
+
+/// Which DFSPH solve a batch of iterations belongs to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Solve {
+    Density,
+    Divergence,
+}
+
+/// A snapshot of the fluid read back from the device, in the device's (cell-sorted) order:
+/// index k of every array is the same particle.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GpuState {
+    /// Positions (m).
+    pub positions: Vec<Vec3>,
+    /// Velocities (m/s).
+    pub velocities: Vec<Vec3>,
+    /// Normalised densities ρ/ρ0 of the last step (at its start), 1 before the first step.
+    pub densities: Vec<f32>,
+    /// Pressures (Pa) of the last step: p = ρ0 ρ̂² κ with κ what the step's solves applied.
+    pub pressures: Vec<f32>,
+    /// Stable particle ids (those of the [`FluidWorld`] it was built from; new ones for
+    /// emitted particles).
+    pub ids: Vec<u32>,
+}
+
+/// A fluid simulation stepped on the GPU, built from the same description as the CPU's
+/// [`FluidWorld`] and reporting the same [`StepStats`] and [`FrameStats`].
+pub struct GpuWorld {
+    ctx: GpuContext,
+    pipelines: Pipelines,
+    buffers: Buffers,
+    sizes: Sizes,
+    settings: SimulationSettings,
+    guards: StepGuards,
+    solver: GpuSolver,
+    params: Params,
+    n: u32,
+    next_id: u32,
+    emitters: Vec<EmitterState>,
+    spawn: Vec<(Vec3, Vec3)>,
+    time: f64,
+    steps: u64,
+    fixed_remainder: f64,
+    last: StepStats,
+    last_frame: FrameStats,
+    max_speed: f32,
+    previous_iterations: [u32; 2],
+    syncs: u64,
+}
+
+impl std::fmt::Debug for GpuWorld {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuWorld")
+            .field("adapter", &self.ctx.describe())
+            .field("particles", &self.n)
+            .field("capacity", &self.sizes.capacity)
+            .field("boundary_particles", &self.sizes.boundary)
+            .field("time", &self.time)
+            .finish()
+    }
+}
+
+/// Checks that the GPU implements everything `world` asks for; the error names what it does
+/// not.
+pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
+    let s = world.settings();
+    if let Some(e) = world.effects().first() {
+        return Err(GpuError::UnsupportedEffect(e.kind().name().to_string()));
+    }
+    match s.solver {
+        SolverSettings::Muller2003 { .. } => return Err(GpuError::UnsupportedSolver("Muller2003")),
+        SolverSettings::Dfsph { .. } | SolverSettings::Wcsph { .. } => {}
+    }
+    if s.kernel == KernelKind::Muller2003 {
+        return Err(GpuError::Unsupported(
+            "the Müller 2003 kernel set (kernel: Muller2003)".into(),
+        ));
+    }
+    if s.viscosity == ViscosityModel::MullerLaplacian && s.kinematic_viscosity > 0.0 {
+        return Err(GpuError::Unsupported(
+            "the MullerLaplacian viscosity model".into(),
+        ));
+    }
+    if !world.colliders.is_empty() {
+        return Err(GpuError::Unsupported(format!(
+            "analytic colliders ({} in the scene; use boundary particles)",
+            world.colliders.len()
+        )));
+    }
+    if world.boundaries.has_kinematic() {
+        return Err(GpuError::Unsupported("kinematic boundary sets".into()));
+    }
+    if world.kill_volumes.len() > MAX_KILL_VOLUMES {
+        return Err(GpuError::Unsupported(format!(
+            "more than {MAX_KILL_VOLUMES} kill volumes ({} in the scene)",
+            world.kill_volumes.len()
+        )));
+    }
+    Ok(())
+}
+
+impl GpuWorld {
+    /// Uploads `world`: its particles (positions, velocities, warm-start pressures, ids), its
+    /// settings and step guards, its emitters and kill volumes, and its boundary particles
+    /// with their Akinci volumes (computed by the core, as the CPU step would). What the GPU
+    /// does not implement is refused by name ([`check_supported`]); a scene beyond the
+    /// device's limits is refused naming the limit.
+    pub fn from_world(ctx: &GpuContext, world: &FluidWorld) -> Result<Self, GpuError> {
+        check_supported(world)?;
+        ctx.check()?;
+        let settings = *world.settings();
+        let n = world.len();
+        let capacity = if world.emitters.is_empty() {
+            n
+        } else {
+            n.max(settings.max_particles)
+        };
+        let too_many = |limit| GpuError::LimitExceeded {
+            limit,
+            needed: capacity as u64,
+            allowed: u32::MAX as u64 / 2,
+            particles: capacity,
+        };
+        let capacity_u32 = u32::try_from(capacity)
+            .ok()
+            .filter(|c| *c < u32::MAX / 4)
+            .ok_or_else(|| too_many("particle capacity (u32 indices)"))?;
+        let table = u32::try_from(table_size(capacity))
+            .ok()
+            .filter(|t| *t < u32::MAX / 2)
+            .ok_or_else(|| too_many("bucket table (u32 indices)"))?;
+
+        // boundary particles and their volumes, as the CPU places them
+        let h = settings.support_radius();
+        let mut boundaries = world.boundaries.clone();
+        let w0 = match settings.kernel {
+            KernelKind::WendlandC2 => {
+                let k = WendlandC2::new(h);
+                boundaries.prepare(&k, 1);
+                k.w_zero()
+            }
+            _ => {
+                let k = CubicSpline::new(h);
+                boundaries.prepare(&k, 0);
+                k.w_zero()
+            }
+        };
+        let inv_h = 1.0 / h;
+        let sorted = sort_boundary(
+            &boundaries.position,
+            &boundaries.velocity,
+            &boundaries.volume,
+            inv_h,
+            table,
+        );
+        let sizes = Sizes {
+            capacity: capacity_u32,
+            table,
+            boundary: sorted.position.len() as u32,
+        };
+        sizes.check(&ctx.limits(), capacity)?;
+
+        let device = ctx.device();
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pipelines = Pipelines::new(device);
+        let buffers = Buffers::new(device, &pipelines.layout, sizes);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Validation(e.to_string()));
+        }
+
+        let q = ctx.queue();
+        let p = &world.particles;
+        let pos: Vec<[f32; 4]> = p.position.iter().map(|x| [x.x, x.y, x.z, 0.0]).collect();
+        let vel: Vec<[f32; 4]> = p.velocity.iter().map(|v| [v.x, v.y, v.z, 0.0]).collect();
+        let kappa: Vec<[f32; 2]> = p
+            .pressure_kappa
+            .iter()
+            .zip(&p.divergence_kappa)
+            .map(|(a, b)| [*a, *b])
+            .collect();
+        q.write_buffer(&buffers.pos, 0, bytemuck::cast_slice(&pos));
+        q.write_buffer(&buffers.vel, 0, bytemuck::cast_slice(&vel));
+        q.write_buffer(&buffers.kappa, 0, bytemuck::cast_slice(&kappa));
+        q.write_buffer(&buffers.ids, 0, bytemuck::cast_slice(&p.id));
+        let ones = vec![[1.0f32, 0.0, 0.0, 0.0]; n.max(1)];
+        q.write_buffer(&buffers.fields, 0, bytemuck::cast_slice(&ones));
+        if !sorted.position.is_empty() {
+            q.write_buffer(&buffers.bpos, 0, bytemuck::cast_slice(&sorted.position));
+            q.write_buffer(&buffers.bvel, 0, bytemuck::cast_slice(&sorted.velocity));
+        }
+        q.write_buffer(&buffers.bstart, 0, bytemuck::cast_slice(&sorted.start));
+
+        let solver = match settings.solver {
+            SolverSettings::Dfsph {
+                divergence_solve,
+                warm_start,
+                ..
+            } => GpuSolver::Dfsph {
+                divergence_solve,
+                warm_start,
+            },
+            SolverSettings::Wcsph {
+                stiffness,
+                exponent,
+            } => GpuSolver::Wcsph {
+                stiffness,
+                exponent,
+            },
+            SolverSettings::Muller2003 { .. } => unreachable!("refused by check_supported"),
+        };
+        let params = base_params(&settings, &world.guards, world, sizes, w0);
+        let max_speed = p
+            .velocity
+            .iter()
+            .map(|v| v.length_squared())
+            .filter(|v2| v2.is_finite())
+            .fold(0.0f32, f32::max)
+            .sqrt();
+        Ok(Self {
+            ctx: ctx.clone(),
+            pipelines,
+            buffers,
+            sizes,
+            settings,
+            guards: world.guards,
+            solver,
+            params,
+            n: n as u32,
+            next_id: p.id.iter().max().map_or(0, |m| m.wrapping_add(1)),
+            emitters: world.emitters.clone(),
+            spawn: Vec::new(),
+            time: world.time(),
+            steps: world.step_count(),
+            fixed_remainder: 0.0,
+            last: *world.last_stats(),
+            last_frame: FrameStats::default(),
+            max_speed,
+            previous_iterations: [0; 2],
+            syncs: 0,
+        })
+    }
+
+    /// Builds the scene's [`FluidWorld`] (the core's builder: sampling, volumes, fills) and
+    /// uploads it ([`GpuWorld::from_world`]).
+    pub fn from_scene(ctx: &GpuContext, scene: &Scene) -> Result<Self, GpuError> {
+        let world = scene.build().map_err(|e| GpuError::Scene(e.to_string()))?;
+        Self::from_world(ctx, &world)
+    }
+
+    /// The device it runs on.
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// The settings in force.
+    pub fn settings(&self) -> &SimulationSettings {
+        &self.settings
+    }
+
+    /// Fluid particles now.
+    pub fn len(&self) -> usize {
+        self.n as usize
+    }
+
+    /// True if there is no fluid.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Most fluid particles the buffers hold (the budget when there are emitters).
+    pub fn capacity(&self) -> usize {
+        self.sizes.capacity as usize
+    }
+
+    /// Boundary particles on the device.
+    pub fn boundary_particles(&self) -> usize {
+        self.sizes.boundary as usize
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken (including those of the world it was built from).
+    pub fn step_count(&self) -> u64 {
+        self.steps
+    }
+
+    /// Statistics of the last step.
+    pub fn last_stats(&self) -> &StepStats {
+        &self.last
+    }
+
+    /// Statistics of the last call of [`GpuWorld::advance`].
+    pub fn last_frame(&self) -> &FrameStats {
+        &self.last_frame
+    }
+
+    /// Times the host has waited for the device so far (convergence checks and the end of
+    /// each step).
+    pub fn synchronisations(&self) -> u64 {
+        self.syncs
+    }
+
+    /// Fastest thing in the scene (m/s): the fluid at the end of the last step and the
+    /// enabled emitters.
+    pub fn max_speed(&self) -> f32 {
+        let emit = self
+            .emitters
+            .iter()
+            .filter(|e| e.emitter.enabled)
+            .map(|e| e.emitter.speed)
+            .fold(0.0, f32::max);
+        self.max_speed.max(emit)
+    }
+
+    /// The step-size bounds with Courant number `cfl`, as [`FluidWorld::step_limits`].
+    pub fn step_limits(&self, cfl: f32) -> StepLimits {
+        let d = self.settings.spacing();
+        let v = self.max_speed() + self.settings.gravity.length() * 1.0e-3;
+        let acoustic = self
+            .sound_speed()
+            .map_or(f32::INFINITY, |c| cfl * d / c.max(1.0e-6));
+        let viscous = if self.params.step[2] > 0.0 {
+            VISCOUS_NUMBER * d * d / self.settings.kinematic_viscosity
+        } else {
+            f32::INFINITY
+        };
+        StepLimits {
+            advective: cfl * d / v.max(1.0e-6),
+            acoustic,
+            viscous,
+        }
+    }
+
+    fn sound_speed(&self) -> Option<f32> {
+        match self.solver {
+            GpuSolver::Wcsph {
+                stiffness,
+                exponent,
+            } => Some((stiffness * exponent / self.settings.rest_density).sqrt()),
+            GpuSolver::Dfsph { .. } => None,
+        }
+    }
+
+    /// Advances by `frame_time` seconds in substeps chosen by the time-step mode, exactly as
+    /// [`FluidWorld::advance`]: fixed steps split by the advective and viscous bounds, or
+    /// CFL steps clamped to [dt_min, dt_max], at most `max_substeps`.
+    pub fn advance(&mut self, frame_time: f32) -> Result<FrameStats, GpuError> {
+        let mut frame = FrameStats {
+            dt_min: f32::INFINITY,
+            ..Default::default()
+        };
+        if !(frame_time.is_finite() && frame_time > 0.0) {
+            frame.dt_min = 0.0;
+            self.last_frame = frame;
+            return Ok(frame);
+        }
+        let max_substeps = self.settings.max_substeps;
+        let soft_speed = self.sound_speed().map_or(f32::INFINITY, |c| SOFT_MACH * c);
+        match self.settings.time_step {
+            TimeStepMode::Fixed { dt } => {
+                self.fixed_remainder += frame_time as f64;
+                while self.fixed_remainder >= dt as f64 * (1.0 - 1.0e-6) {
+                    if frame.substeps >= max_substeps {
+                        frame.dropped = self.fixed_remainder;
+                        self.fixed_remainder = 0.0;
+                        break;
+                    }
+                    let limits = self.step_limits(1.0);
+                    let limit = limits.min();
+                    let parts = if dt > limit {
+                        frame.fixed_step_splits += 1;
+                        if limits.viscous <= limit {
+                            frame.viscosity_limited += 1;
+                        }
+                        let wanted = (dt / limit).ceil();
+                        if wanted > MAX_FIXED_SPLIT as f32 {
+                            frame.cfl_clamped += 1;
+                        }
+                        wanted.min(MAX_FIXED_SPLIT as f32) as u32
+                    } else {
+                        1
+                    };
+                    for _ in 0..parts {
+                        let s = self.step(dt / parts as f32)?;
+                        record(&mut frame, &s, soft_speed);
+                    }
+                    self.fixed_remainder -= dt as f64;
+                }
+            }
+            TimeStepMode::Cfl {
+                cfl,
+                dt_min,
+                dt_max,
+            } => {
+                let mut remaining = frame_time as f64;
+                while remaining > 1.0e-9 {
+                    if frame.substeps >= max_substeps {
+                        frame.dropped = remaining;
+                        break;
+                    }
+                    let limits = self.step_limits(cfl);
+                    let want = limits.min();
+                    if want < dt_min {
+                        frame.cfl_clamped += 1;
+                    }
+                    if limits.viscous <= want && want < dt_max {
+                        frame.viscosity_limited += 1;
+                    }
+                    let dt = want.clamp(dt_min, dt_max) as f64;
+                    let n = (remaining / dt).ceil().max(1.0);
+                    let dt = (remaining / n) as f32;
+                    let s = self.step(dt)?;
+                    record(&mut frame, &s, soft_speed);
+                    remaining -= dt as f64;
+                }
+            }
+        }
+        if frame.substeps == 0 {
+            frame.dt_min = 0.0;
+        }
+        frame.last = self.last;
+        self.last_frame = frame;
+        Ok(frame)
+    }
+
+    /// Takes one step of size `dt` (s) on the device and waits for its statistics.
+    /// Non-finite or non-positive `dt` does nothing.
+    ///
+    /// The phase times are host wall times between the points where the host waits for the
+    /// device: `neighbors_ms` covers the grid build, the densities and the divergence solve,
+    /// `pressure_ms` the non-pressure forces and the density solve (or the WCSPH pressure),
+    /// `integrate_ms` the position update and the statistics; `emit_ms` is the host's
+    /// emission. `boundary_active` is not measured on the GPU (0).
+    pub fn step(&mut self, dt: f32) -> Result<StepStats, GpuError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Ok(self.last);
+        }
+        self.ctx.check()?;
+        let t_start = Instant::now();
+        let mut stats = StepStats {
+            dt,
+            boundary_particles: self.sizes.boundary as usize,
+            ..Default::default()
+        };
+        stats.emitted = self.emit(dt);
+        let t_emit = Instant::now();
+        let n = self.n;
+        if n == 0 {
+            self.time += dt as f64;
+            self.steps += 1;
+            stats.time = self.time;
+            self.last = stats;
+            self.max_speed = 0.0;
+            return Ok(stats);
+        }
+        self.params.counts[0] = n;
+        self.params.step[0] = dt;
+        self.ctx
+            .queue()
+            .write_buffer(&self.buffers.params, 0, bytemuck::bytes_of(&self.params));
+        let g = groups(n);
+        let cells = self.sizes.table + 1;
+        let b = &self.buffers;
+        let mut enc = self.encoder();
+        self.dispatch(
+            &mut enc,
+            &[
+                (Pass::ClearGrid, groups(cells)),
+                (Pass::CountCells, g),
+                (Pass::ScanBlocks, cells.div_ceil(SCAN_BLOCK)),
+                (Pass::ScanBlockSums, 1),
+                (Pass::ScanAdd, groups(cells)),
+                (Pass::Scatter, g),
+            ],
+        );
+        let n64 = n as u64;
+        enc.copy_buffer_to_buffer(&b.spos, 0, &b.pos, 0, 16 * n64);
+        enc.copy_buffer_to_buffer(&b.svel, 0, &b.vel, 0, 16 * n64);
+        enc.copy_buffer_to_buffer(&b.skappa, 0, &b.kappa, 0, 8 * n64);
+        enc.copy_buffer_to_buffer(&b.sids, 0, &b.ids, 0, 4 * n64);
+        self.dispatch(&mut enc, &[(Pass::Density, g), (Pass::FinishDensity, 1)]);
+        let guard = self.guards.limits_separation();
+        let t_neighbors;
+        match self.solver {
+            GpuSolver::Dfsph {
+                divergence_solve,
+                warm_start,
+            } => {
+                if divergence_solve {
+                    if guard {
+                        enc.copy_buffer_to_buffer(&b.vel, 0, &b.vtmp, 0, 16 * n64);
+                    }
+                    if warm_start {
+                        self.dispatch(
+                            &mut enc,
+                            &[(Pass::WarmDivergence, g), (Pass::ApplyStart, g)],
+                        );
+                    }
+                    enc = self.solve(enc, Solve::Divergence, g)?;
+                    if guard {
+                        self.dispatch(&mut enc, &[(Pass::LimitSeparation, g)]);
+                    }
+                }
+                t_neighbors = Instant::now();
+                self.dispatch(&mut enc, &[(Pass::NonPressure, g)]);
+                let b = &self.buffers;
+                enc.copy_buffer_to_buffer(&b.vtmp, 0, &b.vel, 0, 16 * n64);
+                if warm_start {
+                    self.dispatch(&mut enc, &[(Pass::WarmDensity, g), (Pass::ApplyStart, g)]);
+                }
+                enc = self.solve(enc, Solve::Density, g)?;
+            }
+            GpuSolver::Wcsph { .. } => {
+                t_neighbors = Instant::now();
+                self.dispatch(&mut enc, &[(Pass::NonPressure, g)]);
+                let b = &self.buffers;
+                enc.copy_buffer_to_buffer(&b.vtmp, 0, &b.vel, 0, 16 * n64);
+                self.dispatch(&mut enc, &[(Pass::WcsphPressure, g), (Pass::ApplyStart, g)]);
+            }
+        }
+        if guard {
+            self.dispatch(&mut enc, &[(Pass::LimitSeparation, g)]);
+        }
+        let t_pressure = Instant::now();
+        self.dispatch(&mut enc, &[(Pass::Integrate, g), (Pass::FinishSpeed, 1)]);
+        let c = self.finish(enc)?;
+        let t_end = Instant::now();
+
+        let f = |k: usize| f32::from_bits(c[k]);
+        let live = c[slot::LIVE];
+        stats.non_finite = c[slot::NON_FINITE] as usize;
+        stats.removed = c[slot::REMOVED] as usize;
+        stats.pressure_clamped = c[slot::CLAMPED] as usize;
+        stats.fluid_particles = live as usize;
+        if live > 0 {
+            stats.density_error_avg = f(slot::ERR_AVG);
+            stats.density_error_max = f(slot::ERR_MAX);
+            stats.mean_neighbors = f(slot::NEIGHBORS);
+        }
+        if let GpuSolver::Dfsph {
+            divergence_solve, ..
+        } = self.solver
+        {
+            stats.pressure_iterations = c[slot::DEN_ITER];
+            stats.solver_density_error = f(slot::DEN_ERR);
+            stats.pressure_hit_max_iterations = c[slot::DEN_CAPPED] != 0;
+            if divergence_solve {
+                stats.divergence_iterations = c[slot::DIV_ITER];
+                stats.divergence_hit_max_iterations = c[slot::DIV_CAPPED] != 0;
+            }
+            self.previous_iterations = [c[slot::DEN_ITER], c[slot::DIV_ITER]];
+        }
+        stats.max_speed = f(slot::VMAX2).max(0.0).sqrt();
+        stats.kinetic_energy = 0.5 * self.settings.particle_mass() as f64 * f(slot::V2_SUM) as f64;
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        stats.times.emit_ms = ms(t_start, t_emit);
+        stats.times.neighbors_ms = ms(t_emit, t_neighbors);
+        stats.times.pressure_ms = ms(t_neighbors, t_pressure);
+        stats.times.integrate_ms = ms(t_pressure, t_end);
+        self.n = live;
+        self.max_speed = stats.max_speed;
+        self.time += dt as f64;
+        self.steps += 1;
+        stats.time = self.time;
+        self.last = stats;
+        Ok(stats)
+    }
+
+    /// Runs the emitters on the host and appends their particles to the device buffers.
+    fn emit(&mut self, dt: f32) -> usize {
+        if self.emitters.is_empty() {
+            return 0;
+        }
+        let spacing = self.settings.spacing();
+        let budget = self.settings.max_particles.min(self.capacity());
+        self.spawn.clear();
+        for e in &mut self.emitters {
+            let room = budget.saturating_sub(self.n as usize + self.spawn.len());
+            let spawn = &mut self.spawn;
+            e.emit(dt, spacing, room, |p, v| spawn.push((p, v)));
+        }
+        let k = self.spawn.len();
+        if k == 0 {
+            return 0;
+        }
+        let pos: Vec<[f32; 4]> = self
+            .spawn
+            .iter()
+            .map(|(p, _)| [p.x, p.y, p.z, 0.0])
+            .collect();
+        let vel: Vec<[f32; 4]> = self
+            .spawn
+            .iter()
+            .map(|(_, v)| [v.x, v.y, v.z, 0.0])
+            .collect();
+        let ids: Vec<u32> = (0..k as u32)
+            .map(|i| self.next_id.wrapping_add(i))
+            .collect();
+        self.next_id = self.next_id.wrapping_add(k as u32);
+        let zero = vec![[0.0f32; 2]; k];
+        let (q, b, n) = (self.ctx.queue(), &self.buffers, self.n as u64);
+        q.write_buffer(&b.pos, 16 * n, bytemuck::cast_slice(&pos));
+        q.write_buffer(&b.vel, 16 * n, bytemuck::cast_slice(&vel));
+        q.write_buffer(&b.kappa, 8 * n, bytemuck::cast_slice(&zero));
+        q.write_buffer(&b.ids, 4 * n, bytemuck::cast_slice(&ids));
+        self.n += k as u32;
+        let fastest = self
+            .spawn
+            .iter()
+            .map(|(_, v)| v.length())
+            .fold(0.0f32, f32::max);
+        self.max_speed = self.max_speed.max(fastest);
+        k
+    }
+
+    /// Encodes iterations of a solve in batches, checking convergence between batches: the
+    /// first check after as many iterations as the previous step needed (at least the
+    /// minimum), then every [`CHECK_EVERY`] iterations. Returns a fresh encoder.
+    fn solve(
+        &mut self,
+        mut enc: wgpu::CommandEncoder,
+        which: Solve,
+        g: u32,
+    ) -> Result<wgpu::CommandEncoder, GpuError> {
+        let (residual, reduce, apply, done, min_iter, max_iter, previous) = match which {
+            Solve::Density => (
+                Pass::ResidualDensity,
+                Pass::ReduceDensity,
+                Pass::ApplyDensity,
+                slot::DEN_DONE,
+                self.params.iters[0],
+                self.params.iters[1],
+                self.previous_iterations[0],
+            ),
+            Solve::Divergence => (
+                Pass::ResidualDivergence,
+                Pass::ReduceDivergence,
+                Pass::ApplyDivergence,
+                slot::DIV_DONE,
+                1,
+                self.params.iters[2],
+                self.previous_iterations[1],
+            ),
+        };
+        // a solve evaluates its residual at most max + 1 times
+        let total = max_iter + 1;
+        let mut batch = (previous + 1).clamp(min_iter + 1, total);
+        let mut encoded = 0;
+        loop {
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: None,
+                    timestamp_writes: None,
+                });
+                pass.set_bind_group(0, &self.buffers.bind_group, &[]);
+                for _ in 0..batch {
+                    pass.set_pipeline(self.pipelines.get(residual));
+                    pass.dispatch_workgroups(g, 1, 1);
+                    pass.set_pipeline(self.pipelines.get(reduce));
+                    pass.dispatch_workgroups(1, 1, 1);
+                    pass.set_pipeline(self.pipelines.get(apply));
+                    pass.dispatch_workgroups(g, 1, 1);
+                }
+            }
+            encoded += batch;
+            let c = self.finish(enc)?;
+            enc = self.encoder();
+            if c[done] != 0 || encoded >= total {
+                return Ok(enc);
+            }
+            batch = CHECK_EVERY.min(total - encoded);
+        }
+    }
+
+    fn encoder(&self) -> wgpu::CommandEncoder {
+        self.ctx
+            .device()
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None })
+    }
+
+    /// Records the passes in one compute pass.
+    fn dispatch(&self, enc: &mut wgpu::CommandEncoder, passes: &[(Pass, u32)]) {
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: None,
+            timestamp_writes: None,
+        });
+        pass.set_bind_group(0, &self.buffers.bind_group, &[]);
+        for &(p, groups) in passes {
+            if groups > 0 {
+                pass.set_pipeline(self.pipelines.get(p));
+                pass.dispatch_workgroups(groups, 1, 1);
+            }
+        }
+    }
+
+    /// Submits `enc` with a copy of the control buffer and waits for it.
+    fn finish(&mut self, mut enc: wgpu::CommandEncoder) -> Result<[u32; slot::COUNT], GpuError> {
+        let b = &self.buffers;
+        enc.copy_buffer_to_buffer(&b.control, 0, &b.control_staging, 0, 4 * slot::COUNT as u64);
+        self.ctx.queue().submit([enc.finish()]);
+        self.syncs += 1;
+        let bytes = self.map_read(&self.buffers.control_staging, 4 * slot::COUNT as u64)?;
+        let mut out = [0u32; slot::COUNT];
+        out.copy_from_slice(bytemuck::cast_slice(&bytes));
+        Ok(out)
+    }
+
+    /// Maps `buffer` (MAP_READ), copies `bytes` out and unmaps it.
+    fn map_read(&self, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        let slice = buffer.slice(..bytes);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx
+            .device()
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+        let out = slice.get_mapped_range().to_vec();
+        buffer.unmap();
+        self.ctx.check()?;
+        Ok(out)
+    }
+
+    /// Copies the first `bytes` of `src` to the host.
+    fn read(&self, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        if bytes == 0 {
+            return Ok(Vec::new());
+        }
+        let staging = self.ctx.device().create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sph_gpu read-back"),
+            size: bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.encoder();
+        enc.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
+        self.ctx.queue().submit([enc.finish()]);
+        self.map_read(&staging, bytes)
+    }
+
+    /// Positions, read back from the device (waits for it).
+    pub fn positions(&self) -> Result<Vec<Vec3>, GpuError> {
+        let raw = self.read(&self.buffers.pos, 16 * self.n as u64)?;
+        Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
+            .iter()
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect())
+    }
+
+    /// Velocities, read back from the device (waits for it).
+    pub fn velocities(&self) -> Result<Vec<Vec3>, GpuError> {
+        let raw = self.read(&self.buffers.vel, 16 * self.n as u64)?;
+        Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
+            .iter()
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect())
+    }
+
+    /// Normalised densities ρ/ρ0 of the last step, read back from the device.
+    pub fn densities(&self) -> Result<Vec<f32>, GpuError> {
+        let raw = self.read(&self.buffers.fields, 16 * self.n as u64)?;
+        Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
+            .iter()
+            .map(|f| f[0])
+            .collect())
+    }
+
+    /// Everything per particle at once ([`GpuState`]), read back from the device.
+    pub fn read_state(&self) -> Result<GpuState, GpuError> {
+        let n = self.n as u64;
+        let fields = self.read(&self.buffers.fields, 16 * n)?;
+        let kappa = self.read(&self.buffers.kappa, 8 * n)?;
+        let ids = self.read(&self.buffers.ids, 4 * n)?;
+        let densities: Vec<f32> = bytemuck::cast_slice::<u8, [f32; 4]>(&fields)
+            .iter()
+            .map(|f| f[0])
+            .collect();
+        let with_divergence = matches!(
+            self.solver,
+            GpuSolver::Dfsph {
+                divergence_solve: true,
+                ..
+            }
+        );
+        let rho0 = self.settings.rest_density;
+        let pressures = bytemuck::cast_slice::<u8, [f32; 2]>(&kappa)
+            .iter()
+            .zip(&densities)
+            .map(|(k, rho)| {
+                let k = k[0] + if with_divergence { k[1] } else { 0.0 };
+                k * rho0 * rho * rho
+            })
+            .collect();
+        Ok(GpuState {
+            positions: self.positions()?,
+            velocities: self.velocities()?,
+            densities,
+            pressures,
+            ids: bytemuck::cast_slice::<u8, u32>(&ids).to_vec(),
+        })
+    }
+}
+
+/// The uniform block of a world, without the per-step values (n, dt).
+fn base_params(
+    s: &SimulationSettings,
+    guards: &StepGuards,
+    world: &FluidWorld,
+    sizes: Sizes,
+    w0: f32,
+) -> Params {
+    let h = s.support_radius();
+    let volume = s.particle_volume();
+    let pi = std::f32::consts::PI;
+    let h3 = h * h * h;
+    let (kind, k, l) = match s.kernel {
+        KernelKind::WendlandC2 => (1, 21.0 / (2.0 * pi * h3), 0.0),
+        _ => (0, 8.0 / (pi * h3), 48.0 / (pi * h3)),
+    };
+    let viscosity = world
+        .base_viscosity()
+        .filter(|v| v.model == ViscosityModel::Standard)
+        .map_or(0.0, |v| 10.0 * v.kinematic_viscosity * volume);
+    let separation = if guards.limits_separation() {
+        guards.max_separation_speed
+    } else {
+        0.0
+    };
+    let (tol_d, tol_v, min_i, max_i, max_v) = match s.solver {
+        SolverSettings::Dfsph {
+            max_density_error_pct,
+            min_iterations,
+            max_iterations,
+            max_divergence_error_pct,
+            max_divergence_iterations,
+            ..
+        } => (
+            max_density_error_pct * 0.01,
+            max_divergence_error_pct * 0.01,
+            min_iterations,
+            max_iterations,
+            max_divergence_iterations,
+        ),
+        _ => (0.0, 0.0, 0, 0, 0),
+    };
+    let (stiffness, exponent) = match s.solver {
+        SolverSettings::Wcsph {
+            stiffness,
+            exponent,
+        } => (stiffness, exponent),
+        _ => (0.0, 1.0),
+    };
+    let mut kill = [[0.0f32; 4]; 2 * MAX_KILL_VOLUMES];
+    let volumes: &[KillVolume] = &world.kill_volumes;
+    for (i, kv) in volumes.iter().enumerate().take(MAX_KILL_VOLUMES) {
+        let (lo, hi) = (kv.region.min, kv.region.max);
+        kill[2 * i] = [lo.x, lo.y, lo.z, 0.0];
+        kill[2 * i + 1] = [hi.x, hi.y, hi.z, 0.0];
+    }
+    let (dmin, dmax) = (s.domain.min, s.domain.max);
+    Params {
+        counts: [0, sizes.table, sizes.boundary, kind],
+        kern: [h, 1.0 / h, volume, w0],
+        kern2: [k, l, 1.0e-6 / (h * h), sph::neighbors::COINCIDENT * h],
+        step: [0.0, s.rest_density, viscosity, 0.01 * h * h],
+        gravity: [s.gravity.x, s.gravity.y, s.gravity.z, separation],
+        domain_min: [dmin.x, dmin.y, dmin.z, 0.0],
+        domain_max: [dmax.x, dmax.y, dmax.z, 0.0],
+        solve: [tol_d, tol_v, stiffness, exponent],
+        iters: [
+            min_i,
+            max_i,
+            max_v,
+            volumes.len().min(MAX_KILL_VOLUMES) as u32,
+        ],
+        kill,
+    }
+}
+
+/// Adds a substep to a frame's statistics, as the CPU's `advance` does.
+fn record(frame: &mut FrameStats, s: &StepStats, soft_speed: f32) {
+    frame.substeps += 1;
+    frame.too_soft += u32::from(s.max_speed > soft_speed);
+    frame.density_error_avg_peak = frame.density_error_avg_peak.max(s.density_error_avg);
+    frame.density_error_max_peak = frame.density_error_max_peak.max(s.density_error_max);
+    frame.max_speed = frame.max_speed.max(s.max_speed);
+    frame.solver_capped +=
+        u32::from(s.pressure_hit_max_iterations || s.divergence_hit_max_iterations);
+    frame.emitted += s.emitted;
+    frame.boundary_active = frame.boundary_active.max(s.boundary_active);
+    frame.boundary_placed += s.boundary_placed;
+    frame.simulated += s.dt as f64;
+    frame.dt_min = frame.dt_min.min(s.dt);
+    frame.dt_max = frame.dt_max.max(s.dt);
+    frame.pressure_iterations += s.pressure_iterations;
+    frame.non_finite += s.non_finite;
+    frame.pressure_clamped += s.pressure_clamped;
+    frame.removed += s.removed;
+    frame.times.accumulate(&s.times);
+}
