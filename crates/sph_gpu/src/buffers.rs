@@ -219,3 +219,64 @@ impl Buffers {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limits_are_named_with_the_particle_count() {
+        let sizes = Sizes {
+            capacity: 1_000_000,
+            table: 1 << 21,
+            boundary: 10_000,
+        };
+        let mut limits = wgpu::Limits::defaults();
+        limits.max_storage_buffers_per_shader_stage = 32;
+        limits.max_storage_buffer_binding_size = 1 << 30;
+        limits.max_buffer_size = 1 << 30;
+        assert_eq!(sizes.check(&limits, 1_000_000), Ok(()));
+        limits.max_storage_buffer_binding_size = 1 << 23;
+        let e = sizes.check(&limits, 1_000_000).unwrap_err();
+        assert_eq!(
+            e,
+            GpuError::LimitExceeded {
+                limit: "max_storage_buffer_binding_size",
+                needed: 16_000_000,
+                allowed: 1 << 23,
+                particles: 1_000_000,
+            }
+        );
+        assert!(e.to_string().contains("1000000 particles"), "{e}");
+        let webgl = wgpu::Limits::downlevel_defaults();
+        let small = Sizes {
+            capacity: 1000,
+            table: 2048,
+            boundary: 100,
+        };
+        let e = small.check(&webgl, 1000).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GpuError::LimitExceeded {
+                    limit: "max_storage_buffers_per_shader_stage",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let huge = Sizes {
+            capacity: 40_000_000,
+            table: 1 << 27,
+            boundary: 0,
+        };
+        limits.max_storage_buffer_binding_size = 1 << 32;
+        limits.max_buffer_size = 1 << 32;
+        let e = huge.check(&limits, 40_000_000).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("max_compute_workgroups_per_dimension"),
+            "{e}"
+        );
+    }
+}

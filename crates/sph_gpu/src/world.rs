@@ -808,6 +808,32 @@ impl GpuWorld {
             .collect())
     }
 
+    /// Replaces the fluid of `world` with this world's particles (positions, velocities,
+    /// warm-start pressures and ids), read back from the device: how a host falls back to the
+    /// CPU without losing a particle. The CPU world keeps its own boundaries, settings, clock
+    /// and id counter (ids it hands out later may repeat ids the GPU's emitters gave).
+    pub fn write_to(&self, world: &mut FluidWorld) -> Result<(), GpuError> {
+        let n = self.n as u64;
+        let kappa = self.read(&self.buffers.kappa, 8 * n)?;
+        let ids = self.read(&self.buffers.ids, 4 * n)?;
+        let (x, v) = (self.positions()?, self.velocities()?);
+        let p = &mut world.particles;
+        p.clear();
+        for (x, v) in x.into_iter().zip(v) {
+            p.push(x, v);
+        }
+        for (k, (kappa, id)) in bytemuck::cast_slice::<u8, [f32; 2]>(&kappa)
+            .iter()
+            .zip(bytemuck::cast_slice::<u8, u32>(&ids))
+            .enumerate()
+        {
+            p.pressure_kappa[k] = kappa[0];
+            p.divergence_kappa[k] = kappa[1];
+            p.id[k] = *id;
+        }
+        Ok(())
+    }
+
     /// Everything per particle at once ([`GpuState`]), read back from the device.
     pub fn read_state(&self) -> Result<GpuState, GpuError> {
         let n = self.n as u64;

@@ -1,5 +1,5 @@
 //! The dam break of `tests/tests/dam_break.rs` at half its resolution (840 particles): the
-//! column settles behind a gate on the CPU, then the same state runs on the GPU and on the
+//! column settles behind a gate on the GPU, then the settled state runs on the GPU and on the
 //! CPU. The GPU's surge front follows the experiments of Koshizuka & Oka 1996 and Martin &
 //! Moyce 1952 (`tests/data/dam_break_front.csv`, a copy of the workspace's) within the CPU
 //! test's ±15 % band for T = t·sqrt(2g/L) in [0.5, 2.5], and the CPU's front within 10 %.
@@ -74,10 +74,14 @@ fn dam_break_front_on_the_gpu_follows_experiments_and_the_cpu() {
     let first = Vec3::new(2.0 * d, 2.0 * d, gap);
     let mut cpu = tank_with_block_at(settings, Vec3::new(1.0, 0.6, depth), first, [nx, ny, nz]);
     let gate_x = (nx + 1) as f32 * d + gap;
+    // the column settles behind the gate on the GPU; the settled state starts both runs
     let gate = cpu.add_boundary(gate(gate_x, 0.6, depth, nz + 2, d));
+    let mut settle = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
     for _ in 0..150 {
-        cpu.advance(0.002);
+        settle.advance(0.002).expect("GPU frame");
     }
+    settle.write_to(&mut cpu).expect("read-back");
+    drop(settle);
     cpu.boundaries.remove(gate);
     cpu.particles
         .velocity

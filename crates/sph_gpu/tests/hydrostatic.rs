@@ -45,15 +45,15 @@ fn hydrostatic_tank_gpu_settles_like_the_cpu_and_dp_dy_is_rho_g() {
     let mut cpu = tank_with_block(settings, size, [8, 12, 8]);
     let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
     let n0 = cpu.len();
-    let steps = 400;
+    let steps = 450;
     let (mut err_gpu, mut err_cpu) = (Vec::new(), Vec::new());
     let t = std::time::Instant::now();
     for _ in 0..steps {
-        err_gpu.push(gpu.step(0.003).expect("GPU step").density_error_avg);
+        err_gpu.push(gpu.step(0.004).expect("GPU step").density_error_avg);
     }
     let gpu_s = t.elapsed().as_secs_f64();
     for _ in 0..steps {
-        err_cpu.push(cpu.step(0.003).density_error_avg);
+        err_cpu.push(cpu.step(0.004).density_error_avg);
     }
     assert_eq!(gpu.len(), n0, "no particle lost on the GPU");
     let tail_gpu = mean(&err_gpu[steps - 100..]);

@@ -1,0 +1,70 @@
+//! What the GPU backend does not implement is refused by name before anything is uploaded
+//! (no device needed for these checks).
+
+use sph::prelude::*;
+use sph_gpu::{GpuError, check_supported};
+
+fn world_with(settings: SimulationSettings) -> FluidWorld {
+    let mut w = FluidWorld::new(settings).expect("valid settings");
+    w.fill_block(&FluidBlock {
+        min: Vec3::ZERO,
+        max: Vec3::splat(0.2),
+        velocity: Vec3::ZERO,
+    });
+    w
+}
+
+#[test]
+fn a_supported_scene_passes() {
+    assert_eq!(
+        check_supported(&world_with(SimulationSettings::default())),
+        Ok(())
+    );
+    let wcsph = SimulationSettings {
+        solver: SolverSettings::WCSPH_DEFAULT,
+        kernel: KernelKind::WendlandC2,
+        ..Default::default()
+    };
+    assert_eq!(check_supported(&world_with(wcsph)), Ok(()));
+}
+
+#[test]
+fn effects_are_refused_by_name() {
+    let mut w = world_with(SimulationSettings::default());
+    w.add_effect(EffectSpec::SurfaceTension {
+        surface_tension: 0.0728,
+        adhesion: 0.0,
+    })
+    .expect("valid effect");
+    let err = check_supported(&w).unwrap_err();
+    assert_eq!(err, GpuError::UnsupportedEffect("SurfaceTension".into()));
+    assert!(err.to_string().contains("SurfaceTension"), "{err}");
+}
+
+#[test]
+fn solvers_kernels_viscosity_models_and_colliders_are_refused_by_name() {
+    let muller = SimulationSettings {
+        solver: SolverSettings::MULLER_DEFAULT,
+        ..Default::default()
+    };
+    assert_eq!(
+        check_supported(&world_with(muller)),
+        Err(GpuError::UnsupportedSolver("Muller2003"))
+    );
+    let kernel = SimulationSettings {
+        kernel: KernelKind::Muller2003,
+        ..Default::default()
+    };
+    let e = check_supported(&world_with(kernel)).unwrap_err();
+    assert!(e.to_string().contains("Müller 2003 kernel"), "{e}");
+    let visc = SimulationSettings {
+        viscosity: ViscosityModel::MullerLaplacian,
+        ..Default::default()
+    };
+    let e = check_supported(&world_with(visc)).unwrap_err();
+    assert!(e.to_string().contains("MullerLaplacian"), "{e}");
+    let mut w = world_with(SimulationSettings::default());
+    w.add_collider(Collider::sphere(Vec3::splat(0.5), 0.1));
+    let e = check_supported(&w).unwrap_err();
+    assert!(e.to_string().contains("analytic colliders"), "{e}");
+}

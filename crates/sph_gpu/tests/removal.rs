@@ -1,0 +1,114 @@
+//! Particles leave the GPU world exactly as they leave the CPU world: non-finite ones are
+//! quarantined, those outside the domain or in a kill volume removed, each counted in the
+//! same `StepStats` field; emitters add the same particles as on the CPU, up to the budget (the
+//! same per step until the first removal; then each refills what its kill volume took).
+
+mod common;
+use common::*;
+use sph::prelude::*;
+use sph_gpu::GpuWorld;
+
+#[test]
+fn non_finite_and_out_of_domain_particles_are_removed_and_counted_like_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let r = 0.02;
+    let d = 2.0 * r;
+    let size = Vec3::new(10.0 * d, 10.0 * d, 10.0 * d);
+    let settings = SimulationSettings {
+        particle_radius: r,
+        solver: dfsph(0.05, 0.1),
+        domain: Aabb::new(Vec3::splat(-0.1), size + Vec3::splat(0.1)),
+        ..Default::default()
+    };
+    let mut cpu = tank_with_block(settings, size, [5, 5, 5]);
+    let n0 = cpu.len();
+    cpu.particles.velocity[3] = Vec3::new(f32::NAN, 0.0, 0.0);
+    cpu.particles.position[7] = Vec3::new(f32::INFINITY, 0.1, 0.1);
+    cpu.particles.position[11] = Vec3::new(0.2, 5.0, 0.2);
+    let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
+    let g = gpu.step(0.002).expect("GPU step");
+    let c = cpu.step(0.002);
+    assert_eq!(
+        (g.non_finite, g.removed),
+        (2, 1),
+        "GPU quarantine and domain"
+    );
+    assert_eq!(
+        (c.non_finite, c.removed),
+        (2, 1),
+        "CPU quarantine and domain"
+    );
+    assert_eq!(gpu.len(), n0 - 3);
+    assert_eq!(g.fluid_particles, c.fluid_particles);
+    let s = gpu.read_state().expect("read-back");
+    assert_eq!(s.positions.len(), n0 - 3);
+    assert!(s.positions.iter().all(|p| p.is_finite()));
+    assert!(s.velocities.iter().all(|v| v.is_finite()));
+    let mut ids = s.ids.clone();
+    ids.sort_unstable();
+    assert!(
+        !ids.contains(&3) && !ids.contains(&7) && !ids.contains(&11),
+        "{ids:?}"
+    );
+    for _ in 0..20 {
+        let g = gpu.step(0.002).expect("GPU step");
+        assert_eq!((g.non_finite, g.removed), (0, 0));
+    }
+    assert_eq!(gpu.len(), n0 - 3);
+}
+
+#[test]
+fn emitter_budget_and_kill_volume_counts_follow_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let r = 0.02;
+    let settings = SimulationSettings {
+        particle_radius: r,
+        solver: dfsph(0.05, 0.1),
+        max_particles: 150,
+        ..Default::default()
+    };
+    let mut cpu = FluidWorld::new(settings).expect("settings");
+    cpu.add_emitter(NozzleEmitter {
+        position: Vec3::new(0.0, 0.5, 0.0),
+        direction: Vec3::NEG_Y,
+        radius: 0.1,
+        speed: 2.0,
+        rate: None,
+        enabled: true,
+    });
+    cpu.kill_volumes.push(KillVolume {
+        region: Aabb::new(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, -0.6, 1.0)),
+    });
+    let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
+    assert_eq!(gpu.capacity(), 150, "the budget sizes the buffers");
+    let (mut emitted, mut removed) = ((0, 0), (0, 0));
+    let mut most = 0;
+    for step in 0..300 {
+        let g = gpu.step(0.002).expect("GPU step");
+        let c = cpu.step(0.002);
+        if removed.0 + removed.1 + g.removed + c.removed == 0 {
+            // until the first removal the room in the budget is the same on both
+            assert_eq!(g.emitted, c.emitted, "step {step}: emitted");
+        }
+        emitted.0 += g.emitted;
+        emitted.1 += c.emitted;
+        removed.0 += g.removed;
+        removed.1 += c.removed;
+        assert!(gpu.len() <= 150, "budget");
+        assert_eq!(
+            gpu.len(),
+            emitted.0 - removed.0,
+            "step {step}: counts add up"
+        );
+        most = most.max(gpu.len());
+    }
+    eprintln!(
+        "emitted GPU {} CPU {}, removed GPU {} CPU {}, most at once {most}",
+        emitted.0, emitted.1, removed.0, removed.1
+    );
+    assert_eq!(most, 150, "the budget was reached");
+    assert!(removed.0 > 100, "the kill volume removed the stream");
+    let (a, b) = (removed.0 as f64, removed.1 as f64);
+    assert!((a / b - 1.0).abs() < 0.05, "removed GPU {a} vs CPU {b}");
+    assert!((emitted.0 as f64 / emitted.1 as f64 - 1.0).abs() < 0.05);
+}
