@@ -5,10 +5,15 @@ use crate::params::{Params, slot};
 use crate::pipelines::{SCAN_BLOCK, WORKGROUP, groups};
 
 /// Bindings of the layout (binding 0 the uniform block, 1.. storage buffers).
-pub(crate) const BINDINGS: u32 = 21;
+pub(crate) const BINDINGS: u32 = 23;
 
 /// Storage buffers bound at once (`max_storage_buffers_per_shader_stage` must allow them).
 pub(crate) const STORAGE_BUFFERS: u32 = BINDINGS - 1;
+
+/// Neighbour list entries per particle (fluid and boundary): a particle with more walks the
+/// grid in every pass of the step instead (resting water has about 32 fluid neighbours, and
+/// up to about 20 boundary ones in a corner).
+pub const LIST_ENTRIES: u32 = 64;
 
 /// Sizes of a world's buffers.
 #[derive(Debug, Clone, Copy)]
@@ -19,9 +24,26 @@ pub(crate) struct Sizes {
     pub table: u32,
     /// Boundary particles.
     pub boundary: u32,
+    /// Neighbour list entries per particle (0: no lists).
+    pub list_entries: u32,
 }
 
 impl Sizes {
+    /// The list entries per particle that fit the device: [`LIST_ENTRIES`] if the lists fit
+    /// one storage binding, else 0 (every pass walks the grid).
+    pub(crate) fn lists_for(capacity: u32, limits: &wgpu::Limits) -> u32 {
+        let bytes = 4 * LIST_ENTRIES as u64 * capacity.max(1) as u64;
+        if bytes
+            <= limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size)
+        {
+            LIST_ENTRIES
+        } else {
+            0
+        }
+    }
+
     fn scan_blocks(&self) -> u32 {
         (self.table + 1).div_ceil(SCAN_BLOCK)
     }
@@ -156,6 +178,12 @@ impl Buffers {
         let partials = make("partials", 16 * groups(cap as u32) as u64, storage);
         let control = make("control", 4 * slot::COUNT as u64, storage);
         let scan_sums = make("scan_sums", 4 * s.scan_blocks() as u64, storage);
+        let nbr = make("nbr", 4 * cap * s.list_entries as u64, storage);
+        let nbr_count = make(
+            "nbr_count",
+            if s.list_entries > 0 { 4 * cap } else { 0 },
+            storage,
+        );
         let control_staging = make(
             "control_staging",
             4 * slot::COUNT as u64,
@@ -183,6 +211,8 @@ impl Buffers {
             &partials,
             &control,
             &scan_sums,
+            &nbr,
+            &nbr_count,
         ];
         debug_assert_eq!(bound.len() as u32, BINDINGS);
         let entries: Vec<wgpu::BindGroupEntry> = bound
@@ -230,6 +260,7 @@ mod tests {
             capacity: 1_000_000,
             table: 1 << 21,
             boundary: 10_000,
+            list_entries: 0,
         };
         let mut limits = wgpu::Limits::defaults();
         limits.max_storage_buffers_per_shader_stage = 32;
@@ -253,6 +284,7 @@ mod tests {
             capacity: 1000,
             table: 2048,
             boundary: 100,
+            list_entries: 0,
         };
         let e = small.check(&webgl, 1000).unwrap_err();
         assert!(
@@ -269,6 +301,7 @@ mod tests {
             capacity: 40_000_000,
             table: 1 << 27,
             boundary: 0,
+            list_entries: 0,
         };
         limits.max_storage_buffer_binding_size = 1 << 32;
         limits.max_buffer_size = 1 << 32;

@@ -28,6 +28,8 @@ pub(crate) struct Params {
     pub iters: [u32; 4],
     /// Kill volume corners (min, max) per volume.
     pub kill: [[f32; 4]; 2 * MAX_KILL_VOLUMES],
+    /// Neighbour list entries per particle (0: no lists), unused ×3.
+    pub lists: [u32; 4],
 }
 
 /// Slots of the control buffer (`C_*` in `common.wgsl`).

@@ -189,12 +189,14 @@ impl GpuWorld {
             inv_h,
             table,
         );
+        let limits = ctx.limits();
         let sizes = Sizes {
             capacity: capacity_u32,
             table,
             boundary: sorted.position.len() as u32,
+            list_entries: Sizes::lists_for(capacity_u32, &limits),
         };
-        sizes.check(&ctx.limits(), capacity)?;
+        sizes.check(&limits, capacity)?;
 
         let device = ctx.device();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -943,6 +945,7 @@ fn base_params(
             volumes.len().min(MAX_KILL_VOLUMES) as u32,
         ],
         kill,
+        lists: [sizes.list_entries, 0, 0, 0],
     }
 }
 

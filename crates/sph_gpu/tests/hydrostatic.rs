@@ -80,10 +80,10 @@ fn hydrostatic_tank_gpu_settles_like_the_cpu_and_dp_dy_is_rho_g() {
         state.densities.iter().all(|r| r.is_finite())
             && state.positions.iter().all(|p| p.is_finite())
     );
-    // at 0.05 % the pressure is not converged (the CPU test measures 0.85 of ρg): within 25 %
+    // at 0.05 % the pressure is not fully converged (the CPU test allows 25 % there): 15 %
     assert!(
-        ((-slope) / rho_g - 1.0).abs() < 0.25,
-        "GPU dp/dy {:.0} Pa/m is not ρg = {rho_g:.0} within 25 %",
+        ((-slope) / rho_g - 1.0).abs() < 0.15,
+        "GPU dp/dy {:.0} Pa/m is not ρg = {rho_g:.0} within 15 %",
         -slope
     );
     // the resting surface: the GPU's water is as high as the CPU's within a quarter spacing

@@ -48,6 +48,8 @@ struct Params {
     iters: vec4<u32>,
     // kill volumes: min (xyz) at 2k, max at 2k + 1
     kill: array<vec4<f32>, 16>,
+    // neighbour list entries per particle (0: no lists, every pass walks the grid)
+    lists: vec4<u32>,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -73,6 +75,18 @@ struct Params {
 @group(0) @binding(18) var<storage, read_write> partials: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read_write> control: array<atomic<u32>>;
 @group(0) @binding(20) var<storage, read_write> scan_sums: array<u32>;
+// Neighbour lists built by the density pass: fluid indices, boundary indices with BOUNDARY_BIT.
+@group(0) @binding(21) var<storage, read_write> nbr: array<u32>;
+// Entries in each list, or LIST_OVERFLOW (that particle walks the grid instead).
+@group(0) @binding(22) var<storage, read_write> nbr_count: array<u32>;
+
+const BOUNDARY_BIT: u32 = 0x80000000u;
+const LIST_OVERFLOW: u32 = 0xffffffffu;
+
+// True if particle i has a complete neighbour list for this step.
+fn has_list(i: u32) -> bool {
+    return P.lists.x != 0u && nbr_count[i] != LIST_OVERFLOW;
+}
 
 var<workgroup> shared_a: array<vec4<f32>, WG>;
 var<workgroup> shared_flag: u32;

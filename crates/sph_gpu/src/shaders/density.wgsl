@@ -16,6 +16,9 @@ fn density(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocat
         var grad_sq = 0.0;
         var fluid = 0u;
         var boundary = 0u;
+        let cap = P.lists.x;
+        let base = i * cap;
+        var listed = 0u;
         let ci = cell_of(xi);
         for (var dz = -1; dz <= 1; dz = dz + 1) {
             for (var dy = -1; dy <= 1; dy = dy + 1) {
@@ -35,6 +38,10 @@ fn density(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocat
                         grad_sum = grad_sum + g * vol;
                         grad_sq = grad_sq + dot(g, g);
                         fluid = fluid + 1u;
+                        if (listed < cap) {
+                            nbr[base + listed] = j;
+                        }
+                        listed = listed + 1u;
                     }
                     let be = bstart[b + 1u];
                     for (var k = bstart[b]; k < be; k = k + 1u) {
@@ -48,6 +55,10 @@ fn density(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocat
                         rho = rho + xb.w * kernel_w(r);
                         grad_sum = grad_sum + kernel_grad(x_ib, r) * xb.w;
                         boundary = boundary + 1u;
+                        if (listed < cap) {
+                            nbr[base + listed] = k | BOUNDARY_BIT;
+                        }
+                        listed = listed + 1u;
                     }
                 }
             }
@@ -58,6 +69,9 @@ fn density(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocat
             alpha = 1.0 / denom;
         }
         fields[i] = vec4<f32>(rho, alpha, f32(fluid + boundary), f32(fluid));
+        if (cap != 0u) {
+            nbr_count[i] = select(LIST_OVERFLOW, listed, listed <= cap);
+        }
         part = vec4<f32>(max(rho - 1.0, 0.0), 0.0, rho - 1.0, f32(fluid));
     }
     let r = reduce_workgroup(lid3.x, part);

@@ -14,7 +14,24 @@ fn non_pressure(@builtin(global_invocation_id) gid: vec3<u32>) {
     let vi = vi4.xyz;
     var acc = P.gravity.xyz;
     let scale = P.step.z;
-    if (scale > 0.0) {
+    if (scale > 0.0 && has_list(i)) {
+        let eps = P.step.w;
+        let base = i * P.lists.x;
+        let count = nbr_count[i];
+        var sum = vec3<f32>(0.0);
+        for (var k = 0u; k < count; k = k + 1u) {
+            let j = nbr[base + k];
+            if ((j & BOUNDARY_BIT) != 0u) {
+                continue;
+            }
+            let x_ij = xi - pos[j].xyz;
+            let r2 = dot(x_ij, x_ij);
+            let v_ij = vi - vel[j].xyz;
+            let g = fluid_grad(i, j, x_ij, r2);
+            sum = sum + g * (dot(v_ij, x_ij) / ((r2 + eps) * fields[j].x));
+        }
+        acc = acc + sum * scale;
+    } else if (scale > 0.0) {
         let eps = P.step.w;
         let h2 = h() * h();
         var sum = vec3<f32>(0.0);

@@ -31,6 +31,9 @@ fn set_kappa(i: u32, mode: u32, value: f32) {
 
 // Rate of density change Σ_j V (v_i − v_j)·∇W_ij + Σ_b Ψ_b (v_i − v_b)·∇W_ib.
 fn density_rate(i: u32) -> f32 {
+    if (has_list(i)) {
+        return density_rate_list(i);
+    }
     let xi = pos[i].xyz;
     let vi = vel[i].xyz;
     let h2 = h() * h();
@@ -70,6 +73,10 @@ fn density_rate(i: u32) -> f32 {
 
 // v_i −= dt (Σ_j V (Δκ_i + Δκ_j) ∇W_ij + Σ_b Ψ_b Δκ_i ∇W_ib) with Δκ from `delta`.
 fn apply_delta(i: u32) {
+    if (has_list(i)) {
+        apply_delta_list(i);
+        return;
+    }
     let xi = pos[i].xyz;
     let di = delta[i];
     let h2 = h() * h();
@@ -104,6 +111,54 @@ fn apply_delta(i: u32) {
                     }
                 }
             }
+        }
+    }
+    let acc = a * volume() + ab;
+    let v = vel[i];
+    vel[i] = vec4<f32>(v.xyz - acc * dt(), v.w);
+}
+
+// `density_rate` over the particle's neighbour list.
+fn density_rate_list(i: u32) -> f32 {
+    let xi = pos[i].xyz;
+    let vi = vel[i].xyz;
+    let base = i * P.lists.x;
+    let count = nbr_count[i];
+    var fluid = 0.0;
+    var boundary = 0.0;
+    for (var k = 0u; k < count; k = k + 1u) {
+        let e = nbr[base + k];
+        if ((e & BOUNDARY_BIT) == 0u) {
+            let x_ij = xi - pos[e].xyz;
+            fluid = fluid + dot(vi - vel[e].xyz, fluid_grad(i, e, x_ij, dot(x_ij, x_ij)));
+        } else {
+            let b = e & ~BOUNDARY_BIT;
+            let xb = bpos[b];
+            let x_ib = xi - xb.xyz;
+            boundary = boundary + xb.w * dot(vi - bvel[b].xyz, kernel_grad(x_ib, sqrt(dot(x_ib, x_ib))));
+        }
+    }
+    return fluid * volume() + boundary;
+}
+
+// `apply_delta` over the particle's neighbour list.
+fn apply_delta_list(i: u32) {
+    let xi = pos[i].xyz;
+    let di = delta[i];
+    let base = i * P.lists.x;
+    let count = nbr_count[i];
+    var a = vec3<f32>(0.0);
+    var ab = vec3<f32>(0.0);
+    for (var k = 0u; k < count; k = k + 1u) {
+        let e = nbr[base + k];
+        if ((e & BOUNDARY_BIT) == 0u) {
+            let x_ij = xi - pos[e].xyz;
+            a = a + fluid_grad(i, e, x_ij, dot(x_ij, x_ij)) * (di + delta[e]);
+        } else if (di != 0.0) {
+            let b = e & ~BOUNDARY_BIT;
+            let xb = bpos[b];
+            let x_ib = xi - xb.xyz;
+            ab = ab + kernel_grad(x_ib, sqrt(dot(x_ib, x_ib))) * (xb.w * di);
         }
     }
     let acc = a * volume() + ab;
