@@ -8,6 +8,7 @@ use crate::grid::{sort_boundary, table_size};
 use crate::params::{MAX_KILL_VOLUMES, Params, slot};
 use crate::pipelines::{Pass, Pipelines, SCAN_BLOCK, groups};
 use glam::Vec3;
+use sph::boundary::{Boundaries, BoundaryId, BoundarySet};
 use sph::emitter::{EmitterState, KillVolume};
 use sph::guards::StepGuards;
 use sph::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
@@ -18,8 +19,8 @@ use sph::world::{FluidWorld, MAX_FIXED_SPLIT, StepLimits, VISCOUS_NUMBER};
 use std::time::Instant;
 
 /// Iterations encoded between two convergence checks once the first check (after as many
-/// iterations as the previous step needed) found the solve not converged. See the crate
-/// documentation for the measurement behind it.
+/// iterations as the previous step needed) found the solve not converged (the default of
+/// [`GpuWorld::set_check_every`]). See the crate documentation for the measurement behind it.
 pub const CHECK_EVERY: u32 = 4;
 
 /// The pressure solvers the GPU runs.
@@ -82,6 +83,44 @@ pub struct GpuWorld {
     max_speed: f32,
     previous_iterations: [u32; 2],
     syncs: u64,
+    check_every: u32,
+    predict: bool,
+    boundaries: Boundaries,
+    /// The world's boundary handles and the matching ones of `boundaries`.
+    boundary_ids: Vec<(BoundaryId, BoundaryId)>,
+    kernel: KernelChoice,
+}
+
+/// The kernel the boundary volumes are computed with (the core's types).
+#[derive(Debug, Clone, Copy)]
+enum KernelChoice {
+    Cubic(CubicSpline),
+    Wendland(WendlandC2),
+}
+
+impl KernelChoice {
+    fn new(kind: KernelKind, h: f32) -> Self {
+        match kind {
+            KernelKind::WendlandC2 => KernelChoice::Wendland(WendlandC2::new(h)),
+            _ => KernelChoice::Cubic(CubicSpline::new(h)),
+        }
+    }
+
+    fn w_zero(&self) -> f32 {
+        match self {
+            KernelChoice::Cubic(k) => k.w_zero(),
+            KernelChoice::Wendland(k) => k.w_zero(),
+        }
+    }
+
+    /// Places the boundary sets (`Boundaries::prepare` with every set placed); true if the
+    /// arrays were rebuilt.
+    fn prepare(&self, b: &mut Boundaries) -> bool {
+        match self {
+            KernelChoice::Cubic(k) => b.prepare(k, 0),
+            KernelChoice::Wendland(k) => b.prepare(k, 1),
+        }
+    }
 }
 
 impl std::fmt::Debug for GpuWorld {
@@ -122,9 +161,6 @@ pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
             "analytic colliders ({} in the scene; use boundary particles)",
             world.colliders.len()
         )));
-    }
-    if world.boundaries.has_kinematic() {
-        return Err(GpuError::Unsupported("kinematic boundary sets".into()));
     }
     if world.kill_volumes.len() > MAX_KILL_VOLUMES {
         return Err(GpuError::Unsupported(format!(
@@ -168,19 +204,16 @@ impl GpuWorld {
 
         // boundary particles and their volumes, as the CPU places them
         let h = settings.support_radius();
-        let mut boundaries = world.boundaries.clone();
-        let w0 = match settings.kernel {
-            KernelKind::WendlandC2 => {
-                let k = WendlandC2::new(h);
-                boundaries.prepare(&k, 1);
-                k.w_zero()
-            }
-            _ => {
-                let k = CubicSpline::new(h);
-                boundaries.prepare(&k, 0);
-                k.w_zero()
-            }
-        };
+        // the sets again, in a collection of their own (the world's handles map to them)
+        let mut boundaries = Boundaries::default();
+        let boundary_ids: Vec<(BoundaryId, BoundaryId)> = world
+            .boundaries
+            .iter()
+            .map(|(id, set)| (id, boundaries.add(set.clone())))
+            .collect();
+        let kernel = KernelChoice::new(settings.kernel, h);
+        kernel.prepare(&mut boundaries);
+        let w0 = kernel.w_zero();
         let inv_h = 1.0 / h;
         let sorted = sort_boundary(
             &boundaries.position,
@@ -275,6 +308,11 @@ impl GpuWorld {
             max_speed,
             previous_iterations: [0; 2],
             syncs: 0,
+            check_every: CHECK_EVERY,
+            predict: true,
+            boundaries,
+            boundary_ids,
+            kernel,
         })
     }
 
@@ -341,8 +379,66 @@ impl GpuWorld {
         self.syncs
     }
 
-    /// Fastest thing in the scene (m/s): the fluid at the end of the last step and the
-    /// enabled emitters.
+    /// Sets how the solves check convergence: after `predicted` (true: as many iterations as
+    /// the previous step needed; false: the minimum), then every `every` iterations (at least
+    /// 1). `(false, 1)` reads the error back after every iteration, as a CPU loop would. The
+    /// results are the same whatever the choice (a converged solve skips the iterations
+    /// encoded after it); only the number of waits and skipped dispatches changes.
+    pub fn set_check_every(&mut self, predicted: bool, every: u32) {
+        self.predict = predicted;
+        self.check_every = every.max(1);
+    }
+
+    /// The boundary set that has handle `id` in the [`FluidWorld`] this world was built from,
+    /// to move a kinematic one (its pose and velocities; the device's copy is placed anew at
+    /// the next step). Sets cannot be added or removed after the upload.
+    pub fn boundary_mut(&mut self, id: BoundaryId) -> Option<&mut BoundarySet> {
+        let own = self.own_boundary_id(id)?;
+        self.boundaries.get_mut(own)
+    }
+
+    /// The boundary set that has handle `id` in the [`FluidWorld`] this world was built from.
+    pub fn boundary(&self, id: BoundaryId) -> Option<&BoundarySet> {
+        self.boundaries.get(self.own_boundary_id(id)?)
+    }
+
+    fn own_boundary_id(&self, id: BoundaryId) -> Option<BoundaryId> {
+        self.boundary_ids
+            .iter()
+            .find(|(world, _)| *world == id)
+            .map(|(_, own)| *own)
+    }
+
+    /// Places the boundary sets again if one moved or was changed, and uploads them; returns
+    /// how many particles were placed (0 if the device's copy was current).
+    fn place_boundaries(&mut self) -> Result<usize, GpuError> {
+        if !self.kernel.prepare(&mut self.boundaries) {
+            return Ok(0);
+        }
+        let b = &self.boundaries;
+        if b.position.len() != self.sizes.boundary as usize {
+            return Err(GpuError::Unsupported(
+                "adding or removing boundary particles after the upload".into(),
+            ));
+        }
+        let sorted = sort_boundary(
+            &b.position,
+            &b.velocity,
+            &b.volume,
+            self.params.kern[1],
+            self.sizes.table,
+        );
+        let (q, buf) = (self.ctx.queue(), &self.buffers);
+        if !sorted.position.is_empty() {
+            q.write_buffer(&buf.bpos, 0, bytemuck::cast_slice(&sorted.position));
+            q.write_buffer(&buf.bvel, 0, bytemuck::cast_slice(&sorted.velocity));
+        }
+        q.write_buffer(&buf.bstart, 0, bytemuck::cast_slice(&sorted.start));
+        Ok(sorted.position.len())
+    }
+
+    /// Fastest thing in the scene (m/s): the fluid at the end of the last step, the enabled
+    /// emitters and the kinematic boundary sets.
     pub fn max_speed(&self) -> f32 {
         let emit = self
             .emitters
@@ -350,7 +446,7 @@ impl GpuWorld {
             .filter(|e| e.emitter.enabled)
             .map(|e| e.emitter.speed)
             .fold(0.0, f32::max);
-        self.max_speed.max(emit)
+        self.max_speed.max(emit).max(self.boundaries.max_speed())
     }
 
     /// The step-size bounds with Courant number `cfl`, as [`FluidWorld::step_limits`].
@@ -484,9 +580,11 @@ impl GpuWorld {
             ..Default::default()
         };
         stats.emitted = self.emit(dt);
+        stats.boundary_placed = self.place_boundaries()?;
         let t_emit = Instant::now();
         let n = self.n;
         if n == 0 {
+            self.boundaries.advance_kinematic(dt);
             self.time += dt as f64;
             self.steps += 1;
             stats.time = self.time;
@@ -600,6 +698,8 @@ impl GpuWorld {
         stats.times.integrate_ms = ms(t_pressure, t_end);
         self.n = live;
         self.max_speed = stats.max_speed;
+        // kinematic sets move last, as on the CPU: the solves saw them where they were
+        self.boundaries.advance_kinematic(dt);
         self.time += dt as f64;
         self.steps += 1;
         stats.time = self.time;
@@ -656,7 +756,7 @@ impl GpuWorld {
 
     /// Encodes iterations of a solve in batches, checking convergence between batches: the
     /// first check after as many iterations as the previous step needed (at least the
-    /// minimum), then every [`CHECK_EVERY`] iterations. Returns a fresh encoder.
+    /// minimum), then every [`GpuWorld::set_check_every`] iterations. Returns a fresh encoder.
     fn solve(
         &mut self,
         mut enc: wgpu::CommandEncoder,
@@ -685,7 +785,8 @@ impl GpuWorld {
         };
         // a solve evaluates its residual at most max + 1 times
         let total = max_iter + 1;
-        let mut batch = (previous + 1).clamp(min_iter + 1, total);
+        let predicted = if self.predict { previous + 1 } else { 0 };
+        let mut batch = predicted.clamp(min_iter + 1, total);
         let mut encoded = 0;
         loop {
             {
@@ -709,7 +810,7 @@ impl GpuWorld {
             if c[done] != 0 || encoded >= total {
                 return Ok(enc);
             }
-            batch = CHECK_EVERY.min(total - encoded);
+            batch = self.check_every.min(total - encoded);
         }
     }
 

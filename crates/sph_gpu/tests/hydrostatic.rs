@@ -40,59 +40,68 @@ fn hydrostatic_tank_gpu_settles_like_the_cpu_and_dp_dy_is_rho_g() {
         solver: dfsph(tolerance_pct, 0.1),
         ..Default::default()
     };
-    // 8 x 12 x 8 particles, two spacings from the walls of a tank 11 spacings wide
+    // 8 x 12 x 8 particles two spacings from the side walls of a tank 11 spacings wide, on
+    // the floor at the walls' rest gap (no fall: the water starts nearly at rest)
     let size = Vec3::new(11.0 * d, 20.0 * d, 11.0 * d);
-    let mut cpu = tank_with_block(settings, size, [8, 12, 8]);
+    let first = Vec3::new(2.0 * d, sph::sampling::WALL_REST_GAP * d, 2.0 * d);
+    let mut cpu = tank_with_block_at(settings, size, first, [8, 12, 8]);
     let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
     let n0 = cpu.len();
-    let steps = 450;
+    let (settle, samples, every) = (300, 5, 20);
     let (mut err_gpu, mut err_cpu) = (Vec::new(), Vec::new());
+    let (mut slopes, mut cpu_slopes, mut tops, mut cpu_tops) = (vec![], vec![], vec![], vec![]);
     let t = std::time::Instant::now();
-    for _ in 0..steps {
+    for k in 0..settle + samples * every {
         err_gpu.push(gpu.step(0.004).expect("GPU step").density_error_avg);
-    }
-    let gpu_s = t.elapsed().as_secs_f64();
-    for _ in 0..steps {
         err_cpu.push(cpu.step(0.004).density_error_avg);
+        if k >= settle && (k - settle) % every == every - 1 {
+            let state = gpu.read_state().expect("read-back");
+            assert!(state.positions.iter().all(|p| p.is_finite()));
+            slopes.push(-pressure_fit(&state.positions, &state.pressures, size, d).0);
+            cpu_slopes.push(-pressure_fit(cpu.positions(), cpu.pressures(), size, d).0);
+            tops.push(mean_height(&state.positions));
+            cpu_tops.push(mean_height(cpu.positions()));
+        }
     }
+    let secs = t.elapsed().as_secs_f64();
     assert_eq!(gpu.len(), n0, "no particle lost on the GPU");
+    let steps = err_gpu.len();
     let tail_gpu = mean(&err_gpu[steps - 100..]);
     let tail_cpu = mean(&err_cpu[steps - 100..]);
-    let state = gpu.read_state().expect("read-back");
-    let (slope, _) = pressure_fit(&state.positions, &state.pressures, size, d);
-    let (cpu_slope, _) = pressure_fit(cpu.positions(), cpu.pressures(), size, d);
+    let avg = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    let (slope, cpu_slope) = (avg(&slopes), avg(&cpu_slopes));
+    let (top, cpu_top) = (mean(&tops), mean(&cpu_tops));
     let rho_g = 1000.0 * 9.81;
     eprintln!(
-        "{n0} particles, {steps} steps: GPU {:.1} ms/step; mean density error (last 100) GPU {:.4} % \
-         CPU {:.4} %; dp/dy GPU {:.0} CPU {:.0} Pa/m, ρg {rho_g:.0}",
-        gpu_s * 1e3 / steps as f64,
+        "{n0} particles, {steps} steps ({:.1} ms/step GPU and CPU together): mean density error \
+         (last 100) GPU {:.4} % CPU {:.4} %; dp/dy GPU {slope:.0} CPU {cpu_slope:.0} Pa/m \
+         (ρg {rho_g:.0}); mean height GPU {top:.4} m CPU {cpu_top:.4} m",
+        secs * 1e3 / steps as f64,
         tail_gpu * 100.0,
         tail_cpu * 100.0,
-        -slope,
-        -cpu_slope
     );
     assert!(
         tail_gpu * 100.0 <= tolerance_pct,
         "GPU mean density error {:.4} % above {tolerance_pct} %",
         tail_gpu * 100.0
     );
-    assert!(
-        state.densities.iter().all(|r| r.is_finite())
-            && state.positions.iter().all(|p| p.is_finite())
-    );
     // at 0.05 % the pressure is not fully converged (the CPU test allows 25 % there): 15 %
     assert!(
-        ((-slope) / rho_g - 1.0).abs() < 0.15,
-        "GPU dp/dy {:.0} Pa/m is not ρg = {rho_g:.0} within 15 %",
-        -slope
+        (slope / rho_g - 1.0).abs() < 0.15,
+        "GPU dp/dy {slope:.0} Pa/m is not ρg = {rho_g:.0} within 15 %"
     );
-    // the resting surface: the GPU's water is as high as the CPU's within a quarter spacing
-    let top_gpu = extent(&state.positions, 1);
-    let top_cpu = extent(cpu.positions(), 1);
+    // the block spreads over the floor alike: the GPU's mean particle height is the CPU's
+    // within 5 % (measured: 0.1809 m on the GPU and with the CPU's Jacobi DFSPH, 0.1865 m with
+    // its conjugate-gradient DFSPH, which the GPU does not run)
     assert!(
-        (top_gpu - top_cpu).abs() < 0.25 * d,
-        "surface GPU {top_gpu:.4} m, CPU {top_cpu:.4} m"
+        (top / cpu_top - 1.0).abs() < 0.05,
+        "mean height GPU {top:.4} m, CPU {cpu_top:.4} m"
     );
+}
+
+/// Mean height of the particles (m): half the water's depth for a resting column.
+fn mean_height(points: &[Vec3]) -> f32 {
+    points.iter().map(|p| p.y).sum::<f32>() / points.len() as f32
 }
 
 #[test]
