@@ -8,6 +8,7 @@
 //! sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
 //! sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
 //! sph bench boundary --rest [SECONDS]
+//! sph bench gpu [--markdown PATH] [--steps N] [--budget SECONDS] [--no-cpu]
 //! sph            (no arguments: the bundled dam break, DFSPH)
 //! ```
 //! `stability` runs the hard cases of [`sph_cli::stability`] for every solver, prints a table
@@ -28,6 +29,8 @@
 //! JSON line with the peers' keys. The environment variables `METHOD`, `DT` and `T_END` are
 //! honoured as the peers' drivers do.
 
+mod gpu_bench;
+
 use serde_json::json;
 use sph_cli::dambreak::{BUNDLED_SPEC, DamBreakSpec, RunOptions, run};
 use sph_cli::scene_file::load_scene;
@@ -44,6 +47,7 @@ const USAGE: &str = "usage:
   sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
   sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
   sph bench boundary --rest [SECONDS]
+  sph bench gpu [--markdown PATH] [--steps N] [--budget SECONDS] [--no-cpu]
   sph          (the bundled dam break with DFSPH)";
 
 /// Command-line arguments after the subcommand: positional values and `--key value` pairs
@@ -293,6 +297,7 @@ fn cmd_bench(args: &Args) -> Result<(), String> {
             }
             Ok(())
         }
+        Some("gpu") => gpu_bench::cli(&|k| args.get(k).map(str::to_string)),
         Some("effects") => {
             args.check_known(&["markdown", "repeats", "steps", "radius", "no-progress"])?;
             let defaults = sph_cli::effects_bench::EffectsBenchOptions::default();
