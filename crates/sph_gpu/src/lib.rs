@@ -117,7 +117,9 @@
 //! lavapipe (Vulkan on the CPU, `apt-get install mesa-vulkan-drivers`) is enough for the
 //! tests. A scene beyond the device's limits (storage binding size, buffer size, storage
 //! buffers per stage, workgroup counts) is refused with [`GpuError::LimitExceeded`], naming
-//! the limit and the particle count. The tests fail without an adapter, saying how to install
+//! the limit and the particle count. The pipelines bind 22 storage buffers per shader stage,
+//! more than WebGPU's default limit of 8: a host device must be created with the adapter's
+//! limits, as Bevy's default `WgpuSettingsPriority::Functionality` does. The tests fail without an adapter, saying how to install
 //! lavapipe, unless `SPH_SKIP_GPU_TESTS=1` is set.
 
 mod buffers;
