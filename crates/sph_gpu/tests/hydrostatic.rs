@@ -86,7 +86,7 @@ fn hydrostatic_tank_gpu_settles_like_the_cpu_and_dp_dy_is_rho_g() {
         tail_gpu * 100.0
     );
     // at 0.05 % the pressure is not converged, and `tests/tests/hydrostatic.rs` allows 25 %
-    // there (measured on the GPU over runs: 1.04 to 1.19 ρg; the CPU's Jacobi DFSPH 1.10)
+    // there (measured on the GPU over 10 runs: 0.89 to 1.19 ρg; the CPU's Jacobi DFSPH 1.10)
     assert!(
         (slope / rho_g - 1.0).abs() < 0.25,
         "GPU dp/dy {slope:.0} Pa/m is not ρg = {rho_g:.0} within 25 %"
