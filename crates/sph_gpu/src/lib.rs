@@ -108,7 +108,9 @@
 //! (for the statistics the CFL control needs); positions, velocities, densities and pressures
 //! are read back only when asked for ([`GpuWorld::positions`], [`GpuWorld::read_state`]),
 //! each read a copy into a staging buffer and one more wait, in the device's cell-sorted
-//! order (ids in [`GpuState::ids`]). Phase times in `StepStats::times` are host wall times
+//! order (ids in [`GpuState::ids`]). [`GpuWorld::request_positions`] starts a read-back
+//! without waiting and [`GpuWorld::take_positions`] collects it: a gameplay query answered
+//! with one step of latency (the next step's wait completes it). Phase times in `StepStats::times` are host wall times
 //! between those waits (see [`GpuWorld::step`]); `boundary_active` is not measured (0).
 //!
 //! # Devices
@@ -133,4 +135,4 @@ pub mod world;
 pub use buffers::LIST_ENTRIES;
 pub use context::GpuContext;
 pub use error::GpuError;
-pub use world::{GpuState, GpuWorld, check_supported};
+pub use world::{GpuState, GpuWorld, PendingPositions, check_supported};

@@ -60,6 +60,31 @@ pub struct GpuState {
     pub ids: Vec<u32>,
 }
 
+/// An asynchronous read-back of the positions ([`GpuWorld::request_positions`]).
+pub struct PendingPositions {
+    staging: wgpu::Buffer,
+    bytes: u64,
+    state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+    step: u64,
+}
+
+impl PendingPositions {
+    /// The step count of the world when the read-back was requested: the positions are those
+    /// at the end of that step.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+}
+
+impl std::fmt::Debug for PendingPositions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PendingPositions")
+            .field("bytes", &self.bytes)
+            .field("step", &self.step)
+            .finish()
+    }
+}
+
 /// A fluid simulation stepped on the GPU, built from the same description as the CPU's
 /// [`FluidWorld`] and reporting the same [`StepStats`] and [`FrameStats`].
 pub struct GpuWorld {
@@ -882,6 +907,75 @@ impl GpuWorld {
         enc.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
         self.ctx.queue().submit([enc.finish()]);
         self.map_read(&staging, bytes)
+    }
+
+    /// Starts an asynchronous read-back of the positions as they are now (the copy is queued
+    /// behind the work already submitted) and returns at once; [`GpuWorld::take_positions`]
+    /// collects it. The latency is one step: the next [`GpuWorld::step`] waits for the device
+    /// anyway, after which the read-back is ready; without a step it is ready when the device
+    /// has caught up.
+    pub fn request_positions(&self) -> PendingPositions {
+        let bytes = 16 * self.n as u64;
+        let staging = self.ctx.device().create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sph_gpu positions read-back"),
+            size: bytes.max(16),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.encoder();
+        if bytes > 0 {
+            enc.copy_buffer_to_buffer(&self.buffers.pos, 0, &staging, 0, bytes);
+        }
+        self.ctx.queue().submit([enc.finish()]);
+        let state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>> =
+            std::sync::Arc::default();
+        let done = state.clone();
+        staging
+            .slice(..bytes.max(16))
+            .map_async(wgpu::MapMode::Read, move |r| {
+                if let Ok(mut d) = done.lock() {
+                    *d = Some(r.map_err(|e| e.to_string()));
+                }
+            });
+        PendingPositions {
+            staging,
+            bytes,
+            state,
+            step: self.steps,
+        }
+    }
+
+    /// The positions of a [`GpuWorld::request_positions`] if the device has delivered them,
+    /// else the pending read-back back (`Ok(Err(pending))`: ask again later). Checks the
+    /// device without blocking.
+    pub fn take_positions(
+        &self,
+        pending: PendingPositions,
+    ) -> Result<Result<Vec<Vec3>, PendingPositions>, GpuError> {
+        self.ctx
+            .device()
+            .poll(wgpu::PollType::Poll)
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+        let ready = pending
+            .state
+            .lock()
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?
+            .clone();
+        match ready {
+            None => Ok(Err(pending)),
+            Some(Err(e)) => Err(GpuError::DeviceLost(e)),
+            Some(Ok(())) => {
+                let slice = pending.staging.slice(..pending.bytes.max(16));
+                let raw = slice.get_mapped_range();
+                let out = bytemuck::cast_slice::<u8, [f32; 4]>(&raw[..pending.bytes as usize])
+                    .iter()
+                    .map(|p| Vec3::new(p[0], p[1], p[2]))
+                    .collect();
+                drop(raw);
+                pending.staging.unmap();
+                Ok(Ok(out))
+            }
+        }
     }
 
     /// Positions, read back from the device (waits for it).

@@ -112,3 +112,31 @@ fn emitter_budget_and_kill_volume_counts_follow_the_cpu() {
     assert!((a / b - 1.0).abs() < 0.05, "removed GPU {a} vs CPU {b}");
     assert!((emitted.0 as f64 / emitted.1 as f64 - 1.0).abs() < 0.05);
 }
+
+#[test]
+fn asynchronous_position_read_back_arrives_after_the_next_step_with_the_requested_state() {
+    let Some(ctx) = gpu() else { return };
+    let r = 0.02;
+    let d = 2.0 * r;
+    let settings = SimulationSettings {
+        particle_radius: r,
+        solver: dfsph(0.05, 0.1),
+        ..Default::default()
+    };
+    let cpu = tank_with_block(settings, Vec3::splat(10.0 * d), [5, 5, 5]);
+    let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
+    gpu.step(0.002).expect("GPU step");
+    let now = gpu.positions().expect("read-back");
+    let pending = gpu.request_positions();
+    assert_eq!(pending.step(), gpu.step_count());
+    gpu.step(0.002).expect("GPU step");
+    let Ok(later) = gpu.take_positions(pending).expect("device") else {
+        panic!("not ready after a step");
+    };
+    assert_eq!(later, now, "the positions as they were when requested");
+    assert_ne!(
+        gpu.positions().expect("read-back"),
+        now,
+        "the step moved the water"
+    );
+}
