@@ -512,7 +512,6 @@ impl GpuWorld {
             ..Default::default()
         };
         if !(frame_time.is_finite() && frame_time > 0.0) {
-            frame.dt_min = 0.0;
             self.last_frame = frame;
             return Ok(frame);
         }
