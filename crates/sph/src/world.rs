@@ -109,6 +109,16 @@ impl FluidWorld {
         Ok(())
     }
 
+    /// The DFSPH solver in use (None for the other solvers), e.g. to pick its
+    /// [`DfsphMethod`](crate::solver::DfsphMethod). A change of the solver settings replaces it
+    /// with a fresh one.
+    pub fn dfsph_mut(&mut self) -> Option<&mut crate::solver::Dfsph> {
+        match &mut self.solver {
+            Solver::Dfsph(d) => Some(d),
+            _ => None,
+        }
+    }
+
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
         self.time

@@ -4,8 +4,10 @@
 pub mod accuracy;
 pub mod boundary_bench;
 pub mod dambreak;
+pub mod deep_bench;
 pub mod effects_bench;
 pub mod scene_file;
 pub mod stability;
+pub mod stability_deep;
 pub mod system;
 pub mod tank;

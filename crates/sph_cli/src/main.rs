@@ -43,10 +43,13 @@ const USAGE: &str = "usage:
   sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N]
   sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S] [--progress N]
   sph stability [--markdown PATH] [--case NAME]
+  sph stability --deep [--quick] [--markdown PATH]
   sph bench accuracy [--out DIR] [--quick] [--repeats N] [--only TEXT] [--no-progress]
   sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
   sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
   sph bench boundary --rest [SECONDS]
+  sph bench deep [--markdown PATH] [--quick] [--repeats N] [--methods jacobi,pjacobi-0.5,cg] [--only TEXT]
+  sph bench deep --write-specs DIR | --trace|--run SCENE [--method M] [--radius R] [--dt S] [--t-end S] [--layers N]
   sph bench gpu [--markdown PATH] [--steps N] [--budget SECONDS] [--no-cpu]
   sph          (the bundled dam break with DFSPH)";
 
@@ -207,6 +210,10 @@ fn cmd_run(args: &Args) -> Result<(), String> {
 }
 
 fn cmd_stability(args: &Args) -> Result<(), String> {
+    if args.get("deep").is_some() {
+        args.check_known(&["deep", "quick", "markdown"])?;
+        return sph_cli::stability_deep::cli(&|k| args.get(k).map(str::to_string));
+    }
     args.check_known(&["markdown", "case"])?;
     let cases = match args.get("case") {
         Some(name) => vec![stability::case(name).ok_or(format!("no case `{name}`"))?],
@@ -298,6 +305,7 @@ fn cmd_bench(args: &Args) -> Result<(), String> {
             Ok(())
         }
         Some("gpu") => gpu_bench::cli(&|k| args.get(k).map(str::to_string)),
+        Some("deep") => sph_cli::deep_bench::cli(&|k| args.get(k).map(str::to_string)),
         Some("effects") => {
             args.check_known(&["markdown", "repeats", "steps", "radius", "no-progress"])?;
             let defaults = sph_cli::effects_bench::EffectsBenchOptions::default();

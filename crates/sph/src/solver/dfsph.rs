@@ -2,28 +2,115 @@
 //! hydrodynamics"; 2017, "Divergence-free SPH for incompressible and viscous fluids").
 //!
 //! With the pressure variable κ = ρ0 p / ρ² the pressure acceleration is
-//! a_i = −Σ_j V (κ_i + κ_j) ∇W_ij − Σ_b Ψ_b κ_i ∇W_ib. Both solves are Jacobi iterations in
-//! which each particle takes the κ increment that would cancel its own error if its neighbours
-//! did not move: Δκ_i = e_i α_i / dt² (density) or d_i α_i / dt (divergence), with the factor
-//! α_i = 1 / (|Σ_j V∇W_ij + Σ_b Ψ_b∇W_ib|² + Σ_j V²|∇W_ij|²) from the neighbour build.
-//! Increments are never negative (only compression is corrected, as in Bender & Koschier's
-//! implementation): a monotone iteration that cannot oscillate. That makes the warm start
-//! delicate, since pressure that is too high cannot be taken back within the step: only
-//! particles that are compressed (or compressing) at the start reuse a share of last step's κ.
+//! a_i = −Σ_j V (κ_i + κ_j) ∇W_ij − Σ_b Ψ_b κ_i ∇W_ib, i.e. a = −Jᵀκ with J the Jacobian of the
+//! particles' densities (normalised by ρ0) with respect to their positions. A velocity change
+//! Δv = −dt Jᵀκ changes the predicted compression e_i = ρ_i/ρ0 + dt ρ̇_i − 1 (density solve) or
+//! e_i = dt ρ̇_i (divergence solve) by −dt² (JJᵀκ)_i, so each solve is the linear system
+//! A κ = e / dt² with the symmetric positive semi-definite A = JJᵀ, restricted to the
+//! particles that carry pressure (κ ≥ 0: water pushes, never pulls). The diagonal of A is
+//! 1/α_i = |Σ_j V∇W_ij + Σ_b Ψ_b∇W_ib|² + Σ_j V²|∇W_ij|², the DFSPH factor of the neighbour
+//! build.
+//!
+//! Three methods solve it (see [`DfsphMethod`] and `docs/deep_water.md` for the comparison):
+//!
+//! * [`DfsphMethod::ConjugateGradient`] (opt in, through
+//!   [`crate::world::FluidWorld::dfsph_mut`]): a Jacobi-preconditioned conjugate gradient solve
+//!   on the active set (particles compressed or already under pressure, and the water's
+//!   interior), warm started from the whole of last step's κ; particles whose κ would turn
+//!   negative leave the set and particles that become compressed join it between restarts.
+//!   CG reaches the deep, long-wavelength (hydrostatic) pressure modes in a number of
+//!   iterations that grows with the depth in particles, where Jacobi needs its square. Its
+//!   walls push with the symmetric mirrored term ([`BOUNDARY_MIRROR`]), its divergence solve
+//!   leaves out particles below rest density, and its density solve also bounds the largest
+//!   predicted compression ([`PEAK_TOLERANCE`]). It is not the default yet: the hydrostatic
+//!   pressure it reports (κ of both solves) is off by up to 2× in `tests/tests/hydrostatic.rs`
+//!   (see `docs/deep_water.md`).
+//! * [`DfsphMethod::ProjectedJacobi`]: the same warm start, Jacobi increments ω e_i α_i / dt² of
+//!   either sign, projected so that κ stays ≥ 0.
+//! * [`DfsphMethod::Jacobi`] (the default): the original scheme of Bender & Koschier's
+//!   implementation: increments are never negative and only half of last step's κ is reused,
+//!   and only where a particle is compressed (or compressing) at the start.
+//!
+//! Every iteration of every method costs the same two passes over the neighbour lists (Jᵀ of a
+//! vector, J of a velocity-like vector) and a few element-wise passes.
 
 use super::{PressureSolver, StepContext};
 use crate::kernel::Kernel;
+use crate::neighbors::{Neighbor, NeighborLists};
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// Fewer neighbours than this and a particle is treated as free surface in the divergence
 /// solve (its divergence is not corrected), as in Bender & Koschier's implementation.
 const SURFACE_NEIGHBORS: u32 = 20;
 
-/// Share of last step's κ that a warm start reuses.
+/// Share of last step's κ that [`DfsphMethod::Jacobi`] reuses.
 const WARM_START_SHARE: f32 = 0.5;
 
-/// DFSPH parameters (tolerances as fractions).
-#[derive(Debug, Clone, Copy)]
+/// Most restarts of the conjugate gradient solve after the active set changed.
+const MAX_RESTARTS: u32 = 20;
+
+/// A particle joins the conjugate gradient solve's active set at the start if it is under
+/// pressure or its predicted compression is above −ACTIVE_BELOW: the interior of the water
+/// (compression ≈ 0) is held at its density, not only the particles already compressed, so
+/// that an impact stops the whole column in one solve. Free-surface particles (compression
+/// well below zero) stay out unless they become compressed.
+const ACTIVE_BELOW: f32 = 0.01;
+
+/// Factor on the boundary terms of the conjugate gradient and projected Jacobi solves: the
+/// wall pushes with the symmetric pair term Ψ_b (κ_i + κ_b) ∇W_ib, its pressure mirrored from
+/// the fluid particle (κ_b = κ_i), and the solves' Jacobian uses the same factor, so the
+/// system stays symmetric. With the single mirrored term Ψ_b κ_i ∇W_ib of the old scheme, a
+/// particle next to a wall of one boundary layer is decompressed by being pushed into the wall
+/// (its fluid neighbours outweigh the layer in ∇ρ_i): under the impact of a 20-layer column
+/// the solve drives the bottom layer into the floor at several m/s and particles get through
+/// (`docs/deep_water.md`).
+pub const BOUNDARY_MIRROR: f32 = 2.0;
+
+/// The boundary factor a new solver starts with.
+pub const DEFAULT_BOUNDARY_MIRROR: f32 = BOUNDARY_MIRROR;
+
+/// The conjugate gradient density solve also iterates until no particle is predicted more
+/// compressed than this (fraction; or the tolerance, if larger): the mean tolerance alone lets
+/// a particle in a corner of the tank reach 12 % while the mean is at 0.02 %.
+const PEAK_TOLERANCE: f32 = 0.02;
+
+/// Element-wise passes are split into pieces of at least this many particles.
+const MIN_LEN: usize = 2048;
+
+/// How a DFSPH solve iterates (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DfsphMethod {
+    /// Original Jacobi scheme: non-negative increments, half of last step's κ reused.
+    Jacobi,
+    /// Jacobi with the whole of last step's κ reused and increments of either sign, κ ≥ 0,
+    /// relaxed by `omega` (1 = plain Jacobi).
+    ProjectedJacobi {
+        /// Relaxation factor ω of the increments.
+        omega: f32,
+    },
+    /// Jacobi-preconditioned conjugate gradient on the active set, whole κ reused, κ ≥ 0.
+    ConjugateGradient,
+}
+
+impl DfsphMethod {
+    /// The methods compared in `docs/deep_water.md`, with a short name each.
+    pub const COMPARED: [(&'static str, DfsphMethod); 4] = [
+        ("jacobi (old)", DfsphMethod::Jacobi),
+        (
+            "projected jacobi",
+            DfsphMethod::ProjectedJacobi { omega: 1.0 },
+        ),
+        (
+            "projected jacobi w=0.5",
+            DfsphMethod::ProjectedJacobi { omega: 0.5 },
+        ),
+        ("conjugate gradient", DfsphMethod::ConjugateGradient),
+    ];
+}
+
+/// DFSPH parameters (tolerances as fractions) and the solver's work buffers.
+#[derive(Debug, Clone)]
 pub struct Dfsph {
     /// Tolerance of the density solve (mean compression, fraction).
     pub max_density_error: f32,
@@ -39,6 +126,72 @@ pub struct Dfsph {
     pub max_divergence_iterations: u32,
     /// Warm-start from the previous step's κ.
     pub warm_start: bool,
+    /// How the solves iterate.
+    pub method: DfsphMethod,
+    /// Factor on the boundary terms of the conjugate gradient and projected Jacobi solves
+    /// (1: the wall term Ψ_b κ_i ∇W_ib; 2: the symmetric mirrored term, see
+    /// [`BOUNDARY_MIRROR`]); the old Jacobi scheme always uses 1.
+    pub boundary_mirror: f32,
+    work: Work,
+    b_vol: Vec<f32>,
+}
+
+/// Per-particle work buffers of a solve (sized each step, reused: no allocation once the
+/// particle count has settled). Nothing in them lives from one step to the next.
+#[derive(Debug, Clone, Default)]
+struct Work {
+    /// Predicted compression e_i of the current iterate.
+    error: Vec<f32>,
+    /// Search direction (CG) or increment (Jacobi) of κ.
+    direction: Vec<f32>,
+    /// Preconditioned residual α_i e_i / dt² (CG).
+    precond: Vec<f32>,
+    /// (A direction)_i.
+    product: Vec<f32>,
+    /// Jᵀ direction.
+    push: Vec<Vec3>,
+    /// Takes part in the solve (active set).
+    active: Vec<bool>,
+}
+
+impl Work {
+    fn resize(&mut self, n: usize) {
+        self.error.resize(n, 0.0);
+        self.direction.resize(n, 0.0);
+        self.precond.resize(n, 0.0);
+        self.product.resize(n, 0.0);
+        self.push.resize(n, Vec3::ZERO);
+        self.active.resize(n, false);
+    }
+}
+
+impl Dfsph {
+    /// DFSPH with these tolerances (fractions) and limits, solved by `method`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        max_density_error: f32,
+        min_iterations: u32,
+        max_iterations: u32,
+        divergence_solve: bool,
+        max_divergence_error: f32,
+        max_divergence_iterations: u32,
+        warm_start: bool,
+        method: DfsphMethod,
+    ) -> Self {
+        Self {
+            max_density_error,
+            min_iterations,
+            max_iterations,
+            divergence_solve,
+            max_divergence_error,
+            max_divergence_iterations,
+            warm_start,
+            method,
+            boundary_mirror: DEFAULT_BOUNDARY_MIRROR,
+            work: Work::default(),
+            b_vol: Vec::new(),
+        }
+    }
 }
 
 /// Which of the two solves an iteration belongs to.
@@ -52,8 +205,8 @@ enum Solve {
 #[inline]
 fn density_rate(
     i: usize,
-    fluid: &[crate::neighbors::Neighbor],
-    boundary: &[crate::neighbors::Neighbor],
+    fluid: &[Neighbor],
+    boundary: &[Neighbor],
     velocity: &[Vec3],
     volume: f32,
     b_vel: &[Vec3],
@@ -72,9 +225,387 @@ fn density_rate(
     rate
 }
 
+/// (J w)_i = Σ_j V (w_i − w_j)·∇W_ij + Σ_b Ψ_b w_i·∇W_ib: the density rate a velocity field w
+/// causes with the walls at rest.
+#[inline]
+fn jacobian(
+    i: usize,
+    fluid: &[Neighbor],
+    boundary: &[Neighbor],
+    w: &[Vec3],
+    volume: f32,
+    b_vol: &[f32],
+) -> f32 {
+    let wi = w[i];
+    let mut rate = 0.0;
+    for n in fluid {
+        rate += (wi - w[n.index as usize]).dot(n.grad);
+    }
+    rate *= volume;
+    let mut grad = Vec3::ZERO;
+    for n in boundary {
+        grad += n.grad * b_vol[n.index as usize];
+    }
+    rate + wi.dot(grad)
+}
+
+/// (Jᵀk)_i = Σ_j V (k_i + k_j) ∇W_ij + Σ_b Ψ_b k_i ∇W_ib into `out`.
+fn transpose(out: &mut [Vec3], k: &[f32], neighbors: &NeighborLists, volume: f32, b_vol: &[f32]) {
+    neighbors.par_update(out, |i, fluid, boundary, o| {
+        let ki = k[i];
+        let mut a = Vec3::ZERO;
+        for n in fluid {
+            a += n.grad * (ki + k[n.index as usize]);
+        }
+        a *= volume;
+        if ki != 0.0 {
+            for n in boundary {
+                a += n.grad * (b_vol[n.index as usize] * ki);
+            }
+        }
+        *o = a;
+        0.0
+    });
+}
+
+/// v_i −= dt (Σ_j V (Δκ_i + Δκ_j) ∇W_ij + Σ_b Ψ_b Δκ_i ∇W_ib).
+fn apply_increment(
+    velocity: &mut [Vec3],
+    delta: &[f32],
+    neighbors: &NeighborLists,
+    volume: f32,
+    b_vol: &[f32],
+    dt: f32,
+) {
+    neighbors.par_update(velocity, |i, fluid, boundary, v| {
+        let di = delta[i];
+        let mut a = Vec3::ZERO;
+        for n in fluid {
+            a += n.grad * (di + delta[n.index as usize]);
+        }
+        a *= volume;
+        if di != 0.0 {
+            for n in boundary {
+                a += n.grad * (b_vol[n.index as usize] * di);
+            }
+        }
+        *v -= a * dt;
+        0.0
+    });
+}
+
+/// What a solve reads besides the buffers it writes.
+struct SolveInput<'a> {
+    which: Solve,
+    dt: f32,
+    volume: f32,
+    density: &'a [f32],
+    factor: &'a [f32],
+    count: &'a [u32],
+    b_vel: &'a [Vec3],
+    b_vol: &'a [f32],
+    neighbors: &'a NeighborLists,
+    tolerance: f32,
+    min_iter: u32,
+    max_iter: u32,
+    /// The divergence solve leaves out particles below rest density (see [`ACTIVE_BELOW`]).
+    dense_only: bool,
+}
+
+impl SolveInput<'_> {
+    /// Whether particle i's error is corrected by this solve at all.
+    #[inline]
+    fn eligible(&self, i: usize) -> bool {
+        self.which == Solve::Density
+            || (self.count[i] >= SURFACE_NEIGHBORS
+                && (!self.dense_only || self.density[i] >= 1.0 - ACTIVE_BELOW))
+    }
+
+    /// Predicted compression of particle i from the velocities.
+    #[inline]
+    fn predicted(&self, i: usize, fluid: &[Neighbor], boundary: &[Neighbor], v: &[Vec3]) -> f32 {
+        let rate = density_rate(i, fluid, boundary, v, self.volume, self.b_vel, self.b_vol);
+        match self.which {
+            Solve::Density => self.density[i] + self.dt * rate - 1.0,
+            Solve::Divergence => {
+                if self.eligible(i) {
+                    self.dt * rate
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// error ← predicted compression of every particle; returns the mean compression.
+    fn predict_all(&self, error: &mut [f32], velocity: &[Vec3]) -> f32 {
+        let n = error.len().max(1) as f64;
+        let sum = self.neighbors.par_update(error, |i, fluid, boundary, e| {
+            *e = self.predicted(i, fluid, boundary, velocity);
+            e.max(0.0) as f64
+        });
+        (sum / n) as f32
+    }
+}
+
+/// Mean and largest compression of `error`.
+fn compression(error: &[f32]) -> (f32, f32) {
+    let (sum, peak) = error
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|e| (e.max(0.0) as f64, *e))
+        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+    ((sum / error.len().max(1) as f64) as f32, peak)
+}
+
+/// Reuses the whole of last step's κ (clamped to ≥ 0) and applies it to the velocities.
+fn warm_start_full(
+    input: &SolveInput<'_>,
+    kappa: &mut [f32],
+    velocity: &mut [Vec3],
+    warm_start: bool,
+) {
+    let eligible_only = input.which == Solve::Divergence;
+    kappa
+        .par_iter_mut()
+        .with_min_len(MIN_LEN)
+        .enumerate()
+        .for_each(|(i, k)| {
+            *k = if warm_start && (!eligible_only || input.eligible(i)) {
+                k.max(0.0)
+            } else {
+                0.0
+            };
+        });
+    if warm_start {
+        apply_increment(
+            velocity,
+            kappa,
+            input.neighbors,
+            input.volume,
+            input.b_vol,
+            input.dt,
+        );
+    }
+}
+
+/// Jacobi with increments of either sign, κ ≥ 0 (see [`DfsphMethod::ProjectedJacobi`]).
+fn solve_projected_jacobi(
+    input: &SolveInput<'_>,
+    kappa: &mut [f32],
+    velocity: &mut [Vec3],
+    work: &mut Work,
+    warm_start: bool,
+    omega: f32,
+) -> (u32, f32) {
+    let (dt, volume, b_vol, neighbors) = (input.dt, input.volume, input.b_vol, input.neighbors);
+    let inv_dt2 = 1.0 / (dt * dt);
+    warm_start_full(input, kappa, velocity, warm_start);
+    let delta = &mut work.direction;
+    let mut iterations = 0;
+    loop {
+        let v: &[Vec3] = velocity;
+        let n = delta.len().max(1) as f64;
+        let k: &[f32] = kappa;
+        let sum = neighbors.par_update(delta, |i, fluid, boundary, d| {
+            let e = input.predicted(i, fluid, boundary, v);
+            *d = if input.eligible(i) {
+                (omega * e * input.factor[i] * inv_dt2).max(-k[i])
+            } else {
+                0.0
+            };
+            e.max(0.0) as f64
+        });
+        let error = (sum / n) as f32;
+        if (error <= input.tolerance && iterations >= input.min_iter)
+            || iterations >= input.max_iter
+        {
+            return (iterations, error);
+        }
+        apply_increment(velocity, delta, neighbors, volume, b_vol, dt);
+        for (k, d) in kappa.iter_mut().zip(delta.iter()) {
+            *k = (*k + d).max(0.0);
+        }
+        iterations += 1;
+    }
+}
+
+/// Conjugate gradient on the active set (see [`DfsphMethod::ConjugateGradient`]).
+fn solve_cg(
+    input: &SolveInput<'_>,
+    kappa: &mut [f32],
+    velocity: &mut [Vec3],
+    work: &mut Work,
+    warm_start: bool,
+) -> (u32, f32) {
+    let (dt, volume, b_vol, neighbors) = (input.dt, input.volume, input.b_vol, input.neighbors);
+    let dt2 = dt * dt;
+    let inv_dt2 = 1.0 / dt2;
+    warm_start_full(input, kappa, velocity, warm_start);
+    let Work {
+        error,
+        direction,
+        precond,
+        product,
+        push,
+        active,
+    } = work;
+    input.predict_all(error, velocity);
+    let (mut mean, mut peak) = compression(error);
+    // the active set: particles under pressure or compressed
+    active
+        .par_iter_mut()
+        .with_min_len(MIN_LEN)
+        .zip(error.par_iter().zip(kappa.par_iter()))
+        .enumerate()
+        .for_each(|(i, (a, (e, k)))| *a = input.eligible(i) && (*e > -ACTIVE_BELOW || *k > 0.0));
+    let mut iterations = 0u32;
+    let peak_tolerance = match input.which {
+        Solve::Density => PEAK_TOLERANCE.max(input.tolerance),
+        Solve::Divergence => f32::INFINITY,
+    };
+    let converged = |mean: f32, peak: f32, it: u32| {
+        mean <= input.tolerance && peak <= peak_tolerance && it >= input.min_iter
+    };
+    let mut restarts = 0;
+    let mut outside = 0.0f64;
+    loop {
+        // (re)start: direction = preconditioned residual
+        let mut rz: f64 = precond
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .zip(direction.par_iter_mut())
+            .enumerate()
+            .map(|(i, (z, p))| {
+                if active[i] {
+                    let r = error[i] * inv_dt2;
+                    *z = input.factor[i] * r;
+                    *p = *z;
+                    (r * *z) as f64
+                } else {
+                    *z = 0.0;
+                    *p = 0.0;
+                    0.0
+                }
+            })
+            .sum();
+        while !converged(mean, peak, iterations) && iterations < input.max_iter && rz > 0.0 {
+            if outside > 0.5 * mean as f64 && outside > 0.0 {
+                // most of the error is outside the set: CG cannot reduce it, restart
+                break;
+            }
+            transpose(push, direction, neighbors, volume, b_vol);
+            let w: &[Vec3] = push;
+            let p: &[f32] = direction;
+            let pq = neighbors.par_update(product, |i, fluid, boundary, q| {
+                *q = jacobian(i, fluid, boundary, w, volume, b_vol);
+                (p[i] * *q) as f64
+            });
+            if pq <= 0.0 {
+                break;
+            }
+            let a = (rz / pq) as f32;
+            // κ += a p, v −= dt a Jᵀp, e −= dt² a A p; then the new preconditioned residual
+            let (err_sum, out_sum, rz_new, peak_new) = kappa
+                .par_iter_mut()
+                .with_min_len(MIN_LEN)
+                .zip(velocity.par_iter_mut())
+                .zip(error.par_iter_mut())
+                .zip(precond.par_iter_mut())
+                .enumerate()
+                .map(|(i, (((k, v), e), z))| {
+                    *k += a * p[i];
+                    *v -= w[i] * (dt * a);
+                    if input.eligible(i) {
+                        *e -= dt2 * a * product[i];
+                    }
+                    let compression = e.max(0.0) as f64;
+                    if active[i] {
+                        let r = *e * inv_dt2;
+                        *z = input.factor[i] * r;
+                        (compression, 0.0, (r * *z) as f64, *e)
+                    } else {
+                        (compression, compression, 0.0, *e)
+                    }
+                })
+                .reduce(
+                    || (0.0, 0.0, 0.0, 0.0),
+                    |x, y| (x.0 + y.0, x.1 + y.1, x.2 + y.2, x.3.max(y.3)),
+                );
+            mean = (err_sum / error.len().max(1) as f64) as f32;
+            peak = peak_new;
+            outside = out_sum / error.len().max(1) as f64;
+            iterations += 1;
+            let beta = (rz_new / rz) as f32;
+            rz = rz_new;
+            direction
+                .par_iter_mut()
+                .with_min_len(MIN_LEN)
+                .zip(precond.par_iter())
+                .for_each(|(p, z)| *p = z + beta * *p);
+        }
+        // projection: κ < 0 (pulling) leaves the set, compressed particles outside join it
+        let changed: usize = direction
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .zip(kappa.par_iter_mut())
+            .zip(active.par_iter_mut())
+            .enumerate()
+            .map(|(i, ((d, k), a))| {
+                *d = 0.0;
+                if *k < 0.0 {
+                    *d = -*k;
+                    *k = 0.0;
+                    *a = false;
+                    1
+                } else if !*a && input.eligible(i) && error[i] > 0.0 {
+                    *a = true;
+                    1
+                } else {
+                    0
+                }
+            })
+            .sum();
+        if changed == 0 {
+            return (iterations, mean);
+        }
+        if direction.par_iter().any(|d| *d != 0.0) {
+            // undo the negative pressures: v −= dt Jᵀd, e −= dt² A d
+            transpose(push, direction, neighbors, volume, b_vol);
+            for (v, w) in velocity.iter_mut().zip(push.iter()) {
+                *v -= *w * dt;
+            }
+            let w: &[Vec3] = push;
+            neighbors.par_update(product, |i, fluid, boundary, q| {
+                *q = jacobian(i, fluid, boundary, w, volume, b_vol);
+                0.0
+            });
+            for (i, (e, q)) in error.iter_mut().zip(product.iter()).enumerate() {
+                if input.eligible(i) {
+                    *e -= dt2 * q;
+                }
+            }
+            (mean, peak) = compression(error);
+        }
+        restarts += 1;
+        outside = 0.0;
+        if converged(mean, peak, iterations)
+            || iterations >= input.max_iter
+            || restarts > MAX_RESTARTS
+        {
+            return (iterations, mean);
+        }
+    }
+}
+
 impl Dfsph {
-    /// Runs one solve; returns (iterations, final mean error, hit the cap).
-    fn solve<K: Kernel>(&self, ctx: &mut StepContext<'_, K>, which: Solve) -> (u32, f32, bool) {
+    /// The old Jacobi scheme ([`DfsphMethod::Jacobi`]), exactly as before the other methods
+    /// were added; returns (iterations, final mean error, hit the cap).
+    fn solve_legacy<K: Kernel>(
+        &self,
+        ctx: &mut StepContext<'_, K>,
+        which: Solve,
+    ) -> (u32, f32, bool) {
         let n = ctx.position.len();
         if n == 0 {
             return (0, 0.0, false);
@@ -161,32 +692,70 @@ impl Dfsph {
         }
         (iterations, error, error > tolerance)
     }
-}
 
-/// v_i −= dt (Σ_j V (Δκ_i + Δκ_j) ∇W_ij + Σ_b Ψ_b Δκ_i ∇W_ib).
-fn apply_increment(
-    velocity: &mut [Vec3],
-    delta: &[f32],
-    neighbors: &crate::neighbors::NeighborLists,
-    volume: f32,
-    b_vol: &[f32],
-    dt: f32,
-) {
-    neighbors.par_update(velocity, |i, fluid, boundary, v| {
-        let di = delta[i];
-        let mut a = Vec3::ZERO;
-        for n in fluid {
-            a += n.grad * (di + delta[n.index as usize]);
+    /// Runs one solve; returns (iterations, final mean error, hit the cap).
+    fn solve<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>, which: Solve) -> (u32, f32, bool) {
+        if self.method == DfsphMethod::Jacobi {
+            return self.solve_legacy(ctx, which);
         }
-        a *= volume;
-        if di != 0.0 {
-            for n in boundary {
-                a += n.grad * (b_vol[n.index as usize] * di);
+        let n = ctx.position.len();
+        if n == 0 {
+            return (0, 0.0, false);
+        }
+        let (tolerance, min_iter, max_iter) = match which {
+            Solve::Density => (
+                self.max_density_error,
+                self.min_iterations,
+                self.max_iterations,
+            ),
+            Solve::Divergence => (self.max_divergence_error, 1, self.max_divergence_iterations),
+        };
+        let kappa: &mut [f32] = match which {
+            Solve::Density => &mut *ctx.pressure_kappa,
+            Solve::Divergence => &mut *ctx.divergence_kappa,
+        };
+        let fields = &*ctx.fields;
+        // the old scheme keeps its single mirrored pressure (see BOUNDARY_MIRROR)
+        let b_vol: &[f32] = if self.method == DfsphMethod::Jacobi || self.boundary_mirror == 1.0 {
+            &ctx.boundary.volume
+        } else {
+            self.b_vol.clear();
+            self.b_vol
+                .extend(ctx.boundary.volume.iter().map(|v| v * self.boundary_mirror));
+            &self.b_vol
+        };
+        let input = SolveInput {
+            which,
+            dt: ctx.dt,
+            volume: ctx.volume,
+            density: &fields.density,
+            factor: &fields.factor,
+            count: &fields.neighbor_count,
+            b_vel: &ctx.boundary.velocity,
+            b_vol,
+            neighbors: ctx.neighbors,
+            tolerance,
+            min_iter,
+            max_iter,
+            dense_only: self.method != DfsphMethod::Jacobi,
+        };
+        self.work.resize(n);
+        let (iterations, error) = match self.method {
+            DfsphMethod::Jacobi => unreachable!("the old scheme runs in solve_legacy"),
+            DfsphMethod::ProjectedJacobi { omega } => solve_projected_jacobi(
+                &input,
+                kappa,
+                ctx.velocity,
+                &mut self.work,
+                self.warm_start,
+                omega,
+            ),
+            DfsphMethod::ConjugateGradient => {
+                solve_cg(&input, kappa, ctx.velocity, &mut self.work, self.warm_start)
             }
-        }
-        *v -= a * dt;
-        0.0
-    });
+        };
+        (iterations, error, error > tolerance)
+    }
 }
 
 impl PressureSolver for Dfsph {

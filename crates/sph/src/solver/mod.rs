@@ -10,7 +10,7 @@ mod dfsph;
 mod muller2003;
 mod wcsph;
 
-pub use dfsph::Dfsph;
+pub use dfsph::{BOUNDARY_MIRROR, DEFAULT_BOUNDARY_MIRROR, Dfsph, DfsphMethod};
 pub use muller2003::Muller2003;
 pub use wcsph::Wcsph;
 
@@ -137,15 +137,16 @@ impl Solver {
                 max_divergence_error_pct,
                 max_divergence_iterations,
                 warm_start,
-            } => Solver::Dfsph(Dfsph {
-                max_density_error: max_density_error_pct * 0.01,
+            } => Solver::Dfsph(Dfsph::new(
+                max_density_error_pct * 0.01,
                 min_iterations,
                 max_iterations,
                 divergence_solve,
-                max_divergence_error: max_divergence_error_pct * 0.01,
+                max_divergence_error_pct * 0.01,
                 max_divergence_iterations,
                 warm_start,
-            }),
+                DfsphMethod::Jacobi,
+            )),
         }
     }
 }
