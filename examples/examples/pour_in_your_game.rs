@@ -29,7 +29,7 @@ fn main() {
             ..default()
         }))
         // 1. the plugin
-        .add_plugins(SphPlugins)
+        .add_plugins(SphPlugins::default())
         .insert_resource(SphSettings {
             particle_radius: 0.012,
             max_particles: 12_000,
@@ -96,20 +96,22 @@ fn setup(
     ));
     commands.spawn((
         Camera3d::default(),
+        // this camera draws the water (a camera without it draws none)
+        FluidRender::default(),
         Transform::from_xyz(1.6, 1.2, 1.9).looking_at(Vec3::new(0.0, 0.2, 0.0), Vec3::Y),
     ));
 }
 
 fn controls(
     keys: Res<ButtonInput<KeyCode>>,
-    mut stepping: ResMut<SphStepping>,
+    mut clock: ResMut<Time<Sph>>,
     mut emitters: Query<&mut FluidEmitter>,
 ) {
     if keys.just_pressed(KeyCode::Space) {
-        stepping.toggle();
+        clock.toggle_pause();
     }
     if keys.just_pressed(KeyCode::KeyN) {
-        stepping.step_once();
+        clock.step_once();
     }
     if keys.just_pressed(KeyCode::KeyO) {
         for mut e in &mut emitters {

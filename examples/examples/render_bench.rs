@@ -1,11 +1,15 @@
-//! Render benchmark: frames per second with N particles drawn (one instanced draw) or hidden,
-//! the same scene otherwise. The simulation is paused, so only rendering is measured.
+//! Render benchmark: frames per second with N particles drawn as particles (one instanced
+//! draw of sphere impostors), as the screen-space surface, or hidden, the same scene
+//! otherwise. The simulation is paused, so only rendering is measured.
 //!
 //! ```text
-//! cargo run --release -p examples --example render_bench -- --particles 20000 [--hidden] [--seconds 10]
+//! cargo run --release -p examples --example render_bench -- --particles 20000 [--surface | --hidden] [--seconds 10]
+//! cargo run --release -p examples --example render_bench -- --sweep 5000,20000,50000 [--seconds 10]
 //! ```
-//! Prints one JSON line: particles, hidden, frames, seconds, fps. Run the sizes one after
-//! another in one session and compare ratios (this machine renders on the CPU).
+//! One configuration prints one JSON line: particles, mode, frames, seconds, fps. `--sweep`
+//! measures every size in the list drawn as particles, as surface and hidden, one after
+//! another in the same window (so side by side on the same machine state): a JSON line each,
+//! then a table of fps and of frame time relative to the hidden frame.
 
 use bevy::diagnostic::FrameCount;
 use bevy::prelude::*;
@@ -13,13 +17,41 @@ use bevy::window::PresentMode;
 use bevy_sph::prelude::*;
 use std::time::Instant;
 
+/// How one configuration draws the fluid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    Particles,
+    Surface,
+    Hidden,
+}
+
+impl Mode {
+    fn name(self) -> &'static str {
+        match self {
+            Mode::Particles => "particles",
+            Mode::Surface => "surface",
+            Mode::Hidden => "hidden",
+        }
+    }
+}
+
+/// One measured configuration.
+#[derive(Clone, Copy, Debug)]
+struct Run {
+    particles: usize,
+    mode: Mode,
+}
+
 #[derive(Resource)]
 struct Bench {
-    particles: usize,
-    hidden: bool,
+    runs: Vec<Run>,
+    next: usize,
     seconds: f64,
     warmup_frames: u32,
+    /// Frame at which the current run was set up, then its measurement start.
+    setup_frame: Option<u32>,
     start: Option<(Instant, u32)>,
+    results: Vec<(Run, f64)>,
 }
 
 fn arg(args: &[String], flag: &str) -> Option<String> {
@@ -30,16 +62,38 @@ fn arg(args: &[String], flag: &str) -> Option<String> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let bench = Bench {
-        particles: arg(&args, "--particles")
+    let runs: Vec<Run> = if let Some(list) = arg(&args, "--sweep") {
+        list.split(',')
+            .filter_map(|v| v.trim().parse().ok())
+            .flat_map(|particles| {
+                [Mode::Particles, Mode::Surface, Mode::Hidden].map(|mode| Run { particles, mode })
+            })
+            .collect()
+    } else {
+        let mode = if args.iter().any(|a| a == "--hidden") {
+            Mode::Hidden
+        } else if args.iter().any(|a| a == "--surface") {
+            Mode::Surface
+        } else {
+            Mode::Particles
+        };
+        let particles = arg(&args, "--particles")
             .and_then(|v| v.parse().ok())
-            .unwrap_or(20_000),
-        hidden: args.iter().any(|a| a == "--hidden"),
+            .unwrap_or(20_000);
+        vec![Run { particles, mode }]
+    };
+    assert!(!runs.is_empty(), "render_bench: nothing to measure");
+    let max = runs.iter().map(|r| r.particles).max().unwrap_or(1);
+    let bench = Bench {
+        runs,
+        next: 0,
         seconds: arg(&args, "--seconds")
             .and_then(|v| v.parse().ok())
             .unwrap_or(10.0),
-        warmup_frames: 30,
+        warmup_frames: 20,
+        setup_frame: None,
         start: None,
+        results: Vec::new(),
     };
     App::new()
         .add_plugins(DefaultPlugins.set(WindowPlugin {
@@ -51,15 +105,16 @@ fn main() {
             }),
             ..default()
         }))
-        .add_plugins(SphPlugins)
+        .add_plugins(SphPlugins::default())
         .insert_resource(SphSettings {
             particle_radius: 0.01,
-            max_particles: bench.particles,
+            max_particles: max,
             ..default()
         })
-        .insert_resource(SphStepping {
-            paused: true,
-            ..default()
+        .insert_resource({
+            let mut clock = Time::<Sph>::default();
+            clock.pause();
+            clock
         })
         .insert_resource(bench)
         .add_systems(Startup, setup)
@@ -67,65 +122,148 @@ fn main() {
         .run();
 }
 
+/// Side of the cube of `n` particles at spacing 2r (m).
+fn cube_side(n: usize) -> f32 {
+    (n as f32).cbrt().ceil() * 0.02
+}
+
 fn setup(
     mut commands: Commands,
     bench: Res<Bench>,
-    mut fluid: ResMut<FluidParticles>,
-    mut render: ResMut<SphRenderSettings>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    // a cube of particles at spacing 2r around the origin
-    let side = (bench.particles as f32).cbrt().ceil() as i32;
-    let d = 0.02;
-    let offset = Vec3::splat(side as f32 * d / 2.0);
-    let points = (0..bench.particles as i32).map(|k| {
-        let (i, j, l) = (k % side, (k / side) % side, k / (side * side));
-        (
-            Vec3::new(i as f32, j as f32, l as f32) * d - offset,
-            Vec3::ZERO,
-        )
-    });
-    fluid.world_mut().add_particles(points);
-    render.visible = !bench.hidden;
+    // the floor and the camera fit the largest cube; every run fills its own cube
+    let max = bench.runs.iter().map(|r| r.particles).max().unwrap_or(1);
+    let half = cube_side(max) / 2.0;
     commands.spawn((
-        Mesh3d(meshes.add(Cuboid::new(2.0, 0.05, 2.0))),
+        Mesh3d(meshes.add(Cuboid::new(4.0, 0.05, 4.0))),
         MeshMaterial3d(materials.add(Color::srgb(0.5, 0.5, 0.5))),
-        Transform::from_xyz(0.0, -offset.y - 0.05, 0.0),
+        Transform::from_xyz(0.0, -half - 0.05, 0.0),
     ));
     commands.spawn((
         DirectionalLight::default(),
         Transform::from_xyz(1.0, 3.0, 2.0).looking_at(Vec3::ZERO, Vec3::Y),
     ));
-    let dist = side as f32 * d * 1.8 + 0.5;
+    let dist = half * 3.6 + 0.5;
     commands.spawn((
         Camera3d::default(),
+        FluidRender::default(),
         Transform::from_xyz(dist, dist * 0.6, dist).looking_at(Vec3::ZERO, Vec3::Y),
     ));
+}
+
+/// Fills the fluid and sets the mode for `run`.
+fn start_run(
+    run: Run,
+    fluid: &mut FluidParticles,
+    render: &mut SphRenderSettings,
+    views: &mut Query<&mut FluidRender>,
+) {
+    let world = fluid.world_mut();
+    world.clear_fluid();
+    let n = run.particles;
+    let side = (n as f32).cbrt().ceil() as usize;
+    let d = 0.02;
+    let offset = Vec3::splat(side as f32 * d / 2.0);
+    world.add_particles((0..n).map(|k| {
+        let (i, j, l) = (k % side, (k / side) % side, k / (side * side));
+        (
+            Vec3::new(i as f32, j as f32, l as f32) * d - offset,
+            Vec3::ZERO,
+        )
+    }));
+    render.visible = run.mode != Mode::Hidden;
+    for mut view in views.iter_mut() {
+        view.mode = if run.mode == Mode::Surface {
+            FluidRenderMode::Surface
+        } else {
+            FluidRenderMode::Particles
+        };
+    }
 }
 
 fn measure(
     mut bench: ResMut<Bench>,
     frames: Res<FrameCount>,
-    fluid: Res<FluidParticles>,
+    mut fluid: ResMut<FluidParticles>,
+    mut render: ResMut<SphRenderSettings>,
+    mut views: Query<&mut FluidRender>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let frame = frames.0;
-    match bench.start {
-        None if frame >= bench.warmup_frames => bench.start = Some((Instant::now(), frame)),
-        Some((t0, f0)) => {
+    let Some(&run) = bench.runs.get(bench.next) else {
+        return;
+    };
+    match (bench.setup_frame, bench.start) {
+        (None, _) => {
+            start_run(run, &mut fluid, &mut render, &mut views);
+            bench.setup_frame = Some(frame);
+        }
+        (Some(f), None) if frame >= f + bench.warmup_frames => {
+            bench.start = Some((Instant::now(), frame));
+        }
+        (Some(_), Some((t0, f0))) => {
             let elapsed = t0.elapsed().as_secs_f64();
             if elapsed >= bench.seconds {
                 let n = frame - f0;
+                let fps = n as f64 / elapsed;
                 println!(
-                    "{{\"particles\": {}, \"hidden\": {}, \"frames\": {n}, \"seconds\": {elapsed:.3}, \"fps\": {:.3}}}",
+                    "{{\"particles\": {}, \"mode\": \"{}\", \"frames\": {n}, \"seconds\": {elapsed:.3}, \"fps\": {fps:.3}}}",
                     fluid.len(),
-                    bench.hidden,
-                    n as f64 / elapsed
+                    run.mode.name(),
                 );
-                exit.write(AppExit::Success);
+                bench.results.push((run, fps));
+                bench.next += 1;
+                bench.setup_frame = None;
+                bench.start = None;
+                if bench.next == bench.runs.len() {
+                    print_table(&bench.results);
+                    exit.write(AppExit::Success);
+                }
             }
         }
-        None => {}
+        _ => {}
+    }
+}
+
+/// The sweep's table: fps per mode, and each mode's frame time over the hidden frame's.
+fn print_table(results: &[(Run, f64)]) {
+    if results.len() < 2 {
+        return;
+    }
+    let mut sizes: Vec<usize> = results.iter().map(|(r, _)| r.particles).collect();
+    sizes.dedup();
+    let fps = |n: usize, m: Mode| {
+        results
+            .iter()
+            .find(|(r, _)| r.particles == n && r.mode == m)
+            .map(|&(_, f)| f)
+    };
+    println!(
+        "| particles | particles fps | surface fps | hidden fps | particles / hidden frame | surface / hidden frame | surface / particles frame |"
+    );
+    println!("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+    for n in sizes {
+        let (p, s, h) = (
+            fps(n, Mode::Particles),
+            fps(n, Mode::Surface),
+            fps(n, Mode::Hidden),
+        );
+        let cell = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2}"));
+        let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            // frame time a / frame time b = fps b / fps a
+            (Some(a), Some(b)) if a > 0.0 => format!("{:.2}×", b / a),
+            _ => "–".into(),
+        };
+        println!(
+            "| {n} | {} | {} | {} | {} | {} | {} |",
+            cell(p),
+            cell(s),
+            cell(h),
+            ratio(p, h),
+            ratio(s, h),
+            ratio(s, p)
+        );
     }
 }

@@ -32,7 +32,7 @@ pub fn tank_with_walls(
     layers: u32,
 ) -> FluidWorld {
     let d = settings.spacing();
-    let mut world = sph_cli::tank::tank_world_with_layers(settings, size, layers);
+    let mut world = sph_test_support::tank::tank_world_with_layers(settings, size, layers);
     let pts = lattice(first, counts, d);
     world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
     world

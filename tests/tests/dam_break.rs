@@ -1,10 +1,12 @@
 //! A 2D-like dam break (thin in z, free-slip side walls): the surge front follows the
-//! experiments of Koshizuka & Oka 1996 and Martin & Moyce 1952 (tests/data/dam_break_front.csv)
+//! experiments of Koshizuka & Oka 1996 and Martin & Moyce 1952
+//! (crates/sph_test_support/data/dam_break_front.csv)
 //! within ±15 % for T = t·sqrt(2g/L) in [0.5, 2.5].
 
 use integration_tests::{dfsph, tank_with_block_at};
 use sph::prelude::*;
-use sph_cli::accuracy::scenes::{extent, gate, interpolate, reference};
+use sph_test_support::reference::{dam_break_front, interpolate};
+use sph_test_support::tank::{extent, gate};
 
 /// The surge front, measured from the back wall's water edge.
 fn front(world: &FluidWorld) -> f32 {
@@ -63,7 +65,7 @@ fn run_dam_break(solver: SolverSettings) -> Vec<(f64, f64)> {
 }
 
 fn check(name: &str, sim: &[(f64, f64)]) {
-    let (ko, mm) = reference();
+    let (ko, mm) = dam_break_front();
     for t in [0.5, 1.0, 1.5, 2.0, 2.5] {
         let z = interpolate(sim, t).expect("simulated far enough");
         let refs: Vec<f64> = [interpolate(&ko, t), interpolate(&mm, t)]

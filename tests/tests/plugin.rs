@@ -16,7 +16,7 @@ fn app(settings: SphSettings) -> App {
         )))
         .insert_resource(Time::<Fixed>::from_hz(HZ))
         .insert_resource(settings)
-        .add_plugins((bevy_sph::SphDiagnosticsPlugin, SphPlugin::default()));
+        .add_plugins(SphPlugins::default().build().disable::<SphRenderPlugin>());
     // the first update only starts the clocks
     app.update();
     app
@@ -98,13 +98,13 @@ fn pause_stops_stepping_and_single_step_advances_one_fixed_step() {
     app.update();
     let t1 = fluid(&app).world().time();
     assert!(t1 > 0.0);
-    app.world_mut().resource_mut::<SphStepping>().paused = true;
+    app.world_mut().resource_mut::<Time<Sph>>().pause();
     for _ in 0..5 {
         app.update();
     }
     let t2 = fluid(&app).world().time();
     assert_eq!(t2, t1, "paused: no time passes");
-    app.world_mut().resource_mut::<SphStepping>().step_once();
+    app.world_mut().resource_mut::<Time<Sph>>().step_once();
     for _ in 0..5 {
         app.update();
     }
@@ -114,7 +114,7 @@ fn pause_stops_stepping_and_single_step_advances_one_fixed_step() {
         "one fixed step: {t2} -> {t3}"
     );
     let y = fluid(&app).world().positions()[0].y;
-    app.world_mut().resource_mut::<SphStepping>().paused = false;
+    app.world_mut().resource_mut::<Time<Sph>>().unpause();
     app.update();
     assert!(
         fluid(&app).world().positions()[0].y < y,

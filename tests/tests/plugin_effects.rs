@@ -26,7 +26,7 @@ fn app(plugin: SphPlugin, viscosity: SphViscosity) -> App {
             viscosity,
             ..default()
         })
-        .add_plugins((bevy_sph::SphDiagnosticsPlugin, plugin));
+        .add_plugins((bevy_sph::SphDiagnosticsPlugin::default(), plugin));
     app.world_mut().spawn((
         SphCollider::tank(Vec3::new(0.3, 0.3, 0.2), 0.04),
         Transform::from_xyz(0.0, 0.3, 0.0),
@@ -73,10 +73,10 @@ fn memory(app: &App) -> usize {
 #[test]
 fn removing_an_effect_removes_its_cost() {
     let mut app = app(SphPlugin::default(), SphViscosity::None);
-    let steps_before = app.world().resource::<SphStepping>().steps_taken;
+    let steps_before = app.world().resource::<Time<Sph>>().steps_taken();
     // nothing declared: no effect time, no buffer, no diagnostic value
     let times = run(&mut app, 10);
-    assert!(app.world().resource::<SphStepping>().steps_taken >= steps_before + 10);
+    assert!(app.world().resource::<Time<Sph>>().steps_taken() >= steps_before + 10);
     assert_eq!(times, [0.0; EFFECT_KINDS], "nothing declared, nothing runs");
     assert_eq!(memory(&app), 0);
     for kind in EffectKind::ALL {

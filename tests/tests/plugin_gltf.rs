@@ -25,7 +25,7 @@ fn collect(
     seen.failed.extend(failed.read().cloned());
 }
 
-fn app(radius: f32, solver: SphSolver) -> App {
+fn app(radius: f32, solver: SolverKind) -> App {
     let mut app = common::headless_asset_app(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets"));
     app.insert_resource(SphSettings {
         particle_radius: radius,
@@ -68,15 +68,15 @@ fn wait(app: &mut App, done: impl Fn(&App) -> bool) {
 
 #[test]
 fn a_cup_collider_from_a_real_glb_holds_water_dfsph() {
-    cup_from_glb_holds_water(SphSolver::Dfsph);
+    cup_from_glb_holds_water(SolverKind::Dfsph);
 }
 
 #[test]
 fn a_cup_collider_from_a_real_glb_holds_water_wcsph() {
-    cup_from_glb_holds_water(SphSolver::Wcsph);
+    cup_from_glb_holds_water(SolverKind::Wcsph);
 }
 
-fn cup_from_glb_holds_water(solver: SphSolver) {
+fn cup_from_glb_holds_water(solver: SolverKind) {
     let r = 0.004;
     let mut app = app(r, solver);
     let root = spawn_scene(&mut app, "models/cup.glb");
@@ -135,7 +135,7 @@ fn cup_from_glb_holds_water(solver: SphSolver) {
 
 #[test]
 fn a_missing_glb_gives_an_error_and_the_app_goes_on() {
-    let mut app = app(0.01, SphSolver::Dfsph);
+    let mut app = app(0.01, SolverKind::Dfsph);
     let root = spawn_scene(&mut app, "models/no_such_cup.glb");
     wait(&mut app, |a| {
         !a.world().resource::<Seen>().failed.is_empty()

@@ -2,7 +2,7 @@
 //!
 //! The presets (*game*, *balanced*, *accurate*) are the ones `sph bench accuracy` picked from
 //! its measured cost–error front (`docs/accuracy.md`); the file it writes,
-//! `docs/accuracy_presets.json`, is compiled into the app. A preset sets the pressure solver
+//! `crates/sph/data/accuracy_presets.json`, ships in the core (`sph::presets::MEASURED_JSON`). A preset sets the pressure solver
 //! and the step control and keeps everything else (radius, viscosity, effects).
 //!
 //! The live tally keeps, for every solver and step setting run in the current scene, what it
@@ -20,8 +20,8 @@ use bevy_sph::core::presets::{Preset, PresetsFile};
 use bevy_sph::core::settings::{SimulationSettings, SolverSettings, TimeStepMode};
 use bevy_sph::prelude::*;
 
-/// The presets file written by `sph bench accuracy --out docs`.
-pub const PRESETS_JSON: &str = include_str!("../../../docs/accuracy_presets.json");
+/// The presets the core ships (written by `sph bench accuracy`).
+pub const PRESETS_JSON: &str = bevy_sph::core::presets::MEASURED_JSON;
 
 /// Rows kept in the tally (the oldest setting is dropped beyond it).
 pub const MAX_ROWS: usize = 8;
@@ -342,7 +342,7 @@ mod tests {
 
     #[test]
     fn the_committed_presets_are_valid_and_ordered_by_cost() {
-        let file = parse_presets(PRESETS_JSON).expect("docs/accuracy_presets.json");
+        let file = parse_presets(PRESETS_JSON).expect("the core's presets");
         let names: Vec<&str> = file.presets.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(names, ["game", "balanced", "accurate"]);
         let cost: Vec<f64> = file.presets.iter().map(|p| p.wall_s_per_sim_s).collect();

@@ -2,9 +2,10 @@
 //! pans, `W` / `S` move nearer / farther (the mouse wheel too). The pointer over an egui panel
 //! does not move the camera.
 
-use crate::scenes::{ActiveScene, CameraHome, camera_home};
+use crate::scenes::{ActiveScene, CameraHome, SceneKind, camera_home};
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll, MouseScrollUnit};
 use bevy::prelude::*;
+use bevy_sph::{FluidRender, FluidRenderMode, FluidSurface};
 
 /// Radians per pixel of drag.
 const ROTATE_PER_PIXEL: f32 = 0.006;
@@ -89,16 +90,46 @@ pub fn pointer_is_free(egui: Option<Res<bevy_egui::input::EguiWantsInput>>) -> b
     egui.is_none_or(|e| !e.wants_any_pointer_input())
 }
 
-fn spawn_camera(mut commands: Commands, scene: Res<ActiveScene>) {
+/// How the camera draws the water when it is spawned (`--render`; V switches it later).
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct InitialRender(pub FluidRenderMode);
+
+fn spawn_camera(
+    mut commands: Commands,
+    scene: Res<ActiveScene>,
+    render: Option<Res<InitialRender>>,
+) {
     let orbit = OrbitCamera::from(camera_home(scene.kind));
-    commands.spawn((Camera3d::default(), orbit.transform(), orbit));
+    let fluid = FluidRender {
+        mode: render.map_or_else(default, |r| r.0),
+        surface: scene_surface(scene.kind),
+    };
+    commands.spawn((Camera3d::default(), fluid, orbit.transform(), orbit));
 }
 
-/// A scene load puts the camera at that scene's home.
-fn go_home(scene: Res<ActiveScene>, mut cameras: Query<&mut OrbitCamera>) {
+/// The water surface of each scene: the box holds ten times the water of the cup (and is seen
+/// from farther), so its thickness counts for less absorption.
+pub fn scene_surface(kind: SceneKind) -> FluidSurface {
+    match kind {
+        SceneKind::Teapot => FluidSurface::default(),
+        SceneKind::Box => FluidSurface {
+            thickness_scale: 5.0,
+            ..default()
+        },
+    }
+}
+
+/// A scene load puts the camera at that scene's home, with that scene's water surface.
+fn go_home(
+    scene: Res<ActiveScene>,
+    mut cameras: Query<(&mut OrbitCamera, Option<&mut FluidRender>)>,
+) {
     if scene.is_changed() {
-        for mut c in &mut cameras {
+        for (mut c, fluid) in &mut cameras {
             *c = OrbitCamera::from(camera_home(scene.kind));
+            if let Some(mut f) = fluid {
+                f.surface = scene_surface(scene.kind);
+            }
         }
     }
 }

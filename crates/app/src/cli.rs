@@ -1,8 +1,10 @@
-//! The command line: `teapot [--scene teapot|box] [--scene-file PATH] [--particles N]
-//! [--solver S] [--screenshot PATH --frames N] [--record DIR [--frames N]]`.
+//! The command line: `teapot [--scene teapot|box] [--render surface|particles]
+//! [--scene-file PATH] [--particles N]
+//! [--solver S] [--screenshot PATH --frames N] [--record DIR [--frames N]]
+//! [--headless [--seconds S]]`.
 
 use crate::scenes::SceneKind;
-use bevy_sph::SphSolver;
+use bevy_sph::{FluidRenderMode, SolverKind};
 use std::fmt;
 use std::path::PathBuf;
 
@@ -11,10 +13,12 @@ use std::path::PathBuf;
 pub struct Options {
     /// The scene to open.
     pub scene: SceneKind,
+    /// How the water is drawn at start (`--render surface|particles`; V switches).
+    pub render: FluidRenderMode,
     /// Particle budget (the teapot scene's default is the report's 8000).
     pub particles: Option<usize>,
     /// Pressure solver instead of the scene's.
-    pub solver: Option<SphSolver>,
+    pub solver: Option<SolverKind>,
     /// A scene file (RON, as `assets/scenes/*.ron`) whose fluid, settings and effects replace
     /// the scene's.
     pub scene_file: Option<PathBuf>,
@@ -24,21 +28,31 @@ pub struct Options {
     pub record: Option<PathBuf>,
     /// Frames to render before the screenshot, or to record (then exit).
     pub frames: Option<u32>,
+    /// Run the scene without a window or GPU, print one JSON line of measurements, exit.
+    pub headless: bool,
+    /// Simulated seconds of a headless run.
+    pub seconds: Option<f64>,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Self {
             scene: SceneKind::Teapot,
+            render: FluidRenderMode::Surface,
             particles: None,
             solver: None,
             scene_file: None,
             screenshot: None,
             record: None,
             frames: None,
+            headless: false,
+            seconds: None,
         }
     }
 }
+
+/// Simulated seconds of a headless run without `--seconds`: the first 15 s of a scene.
+pub const DEFAULT_HEADLESS_SECONDS: f64 = 15.0;
 
 impl Options {
     /// True when the app renders a fixed number of frames with a fixed time per frame (for
@@ -57,6 +71,8 @@ USAGE:
 
 OPTIONS:
     --scene <teapot|box>    scene to open (default teapot)
+    --render <MODE>         surface | particles: how the water is drawn (default surface;
+                            V switches)
     --particles <N>         particle budget (teapot default 8000)
     --solver <S>            muller2003 | wcsph | dfsph (default: the scene's)
     --scene-file <PATH>     a scene file (RON) whose fluid, settings and effects replace the
@@ -64,6 +80,10 @@ OPTIONS:
     --screenshot <PATH>     render --frames frames (default 240), save a PNG, exit
     --record <DIR>          save every frame as DIR/frame_00000.png… (with --frames: then exit)
     --frames <N>            frames to render before the screenshot / to record
+    --headless              no window, no GPU: run the scene, print one JSON line of what it
+                            cost (particles, substeps, ms per substep, wall s per simulated s,
+                            density error, step guards), exit
+    --seconds <S>           simulated seconds of a headless run (default 15)
     -h, --help              this text
 
 Captures advance the simulation by exactly 1/60 s per frame, whatever the frame rate.";
@@ -88,16 +108,6 @@ impl fmt::Display for CliError {
 
 impl std::error::Error for CliError {}
 
-/// Parses a solver name (case-insensitive).
-pub fn parse_solver(s: &str) -> Option<SphSolver> {
-    match s.to_ascii_lowercase().as_str() {
-        "muller" | "muller2003" | "müller2003" | "mueller2003" => Some(SphSolver::Muller2003),
-        "wcsph" => Some(SphSolver::Wcsph),
-        "dfsph" => Some(SphSolver::Dfsph),
-        _ => None,
-    }
-}
-
 /// Parses the arguments after the program name.
 pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError> {
     let mut o = Options::default();
@@ -109,6 +119,14 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError
         };
         match flag.as_str() {
             "-h" | "--help" => return Err(CliError::Help),
+            "--render" => {
+                let v = value("--render")?;
+                o.render = FluidRenderMode::parse(&v).ok_or_else(|| {
+                    CliError::Invalid(format!(
+                        "--render: unknown mode {v:?} (surface or particles)"
+                    ))
+                })?;
+            }
             "--scene" => {
                 let v = value("--scene")?;
                 o.scene = SceneKind::parse(&v).ok_or_else(|| {
@@ -130,7 +148,7 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError
             }
             "--solver" => {
                 let v = value("--solver")?;
-                o.solver = Some(parse_solver(&v).ok_or_else(|| {
+                o.solver = Some(SolverKind::parse(&v).ok_or_else(|| {
                     CliError::Invalid(format!(
                         "--solver: unknown solver {v:?} (muller2003, wcsph or dfsph)"
                     ))
@@ -149,10 +167,34 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError
                 }
                 o.frames = Some(n);
             }
+            "--headless" => o.headless = true,
+            "--seconds" => {
+                let v = value("--seconds")?;
+                let t: f64 = v
+                    .parse()
+                    .ok()
+                    .filter(|t: &f64| t.is_finite() && *t > 0.0 && *t <= 3600.0)
+                    .ok_or_else(|| {
+                        CliError::Invalid(format!(
+                            "--seconds: {v:?} is not a number of seconds in (0, 3600]"
+                        ))
+                    })?;
+                o.seconds = Some(t);
+            }
             other => {
                 return Err(CliError::Invalid(format!("unknown option {other:?}")));
             }
         }
+    }
+    if o.headless && o.is_capture() {
+        return Err(CliError::Invalid(
+            "--headless draws nothing: --screenshot and --record need the window".into(),
+        ));
+    }
+    if o.seconds.is_some() && !o.headless {
+        return Err(CliError::Invalid(
+            "--seconds is the length of a --headless run".into(),
+        ));
     }
     Ok(o)
 }
@@ -183,21 +225,30 @@ mod tests {
         .unwrap();
         assert_eq!(o.scene, SceneKind::Box);
         assert_eq!(o.particles, Some(2000));
-        assert_eq!(o.solver, Some(SphSolver::Wcsph));
+        assert_eq!(o.solver, Some(SolverKind::Wcsph));
         assert_eq!(o.screenshot, Some(PathBuf::from("a.png")));
         assert_eq!(o.frames, Some(30));
         assert!(o.is_capture());
         let o = parse(args("--record out --solver muller2003")).unwrap();
         assert_eq!(o.record, Some(PathBuf::from("out")));
-        assert_eq!(o.solver, Some(SphSolver::Muller2003));
+        assert_eq!(o.solver, Some(SolverKind::Muller2003));
         let o = parse(args("--scene-file assets/scenes/honey.ron")).unwrap();
         assert_eq!(o.scene_file, Some(PathBuf::from("assets/scenes/honey.ron")));
+        let o = parse(args("--headless --seconds 2.5 --scene box")).unwrap();
+        assert!(o.headless && !o.is_capture());
+        assert_eq!((o.seconds, o.scene), (Some(2.5), SceneKind::Box));
+        assert_eq!(
+            parse(args("--render particles")).unwrap().render,
+            FluidRenderMode::Particles
+        );
+        assert_eq!(Options::default().render, FluidRenderMode::Surface);
     }
 
     #[test]
     fn bad_arguments_name_the_option() {
         for (line, needle) in [
             ("--scene kitchen", "--scene"),
+            ("--render spheres", "--render"),
             ("--particles lots", "--particles"),
             ("--particles 0", "--particles"),
             ("--particles 999999999999", "out of range"),
@@ -206,6 +257,10 @@ mod tests {
             ("--frames", "needs a value"),
             ("--scene-file", "needs a value"),
             ("--fast", "unknown option"),
+            ("--headless --screenshot a.png", "--headless"),
+            ("--seconds 3", "--headless"),
+            ("--headless --seconds -1", "--seconds"),
+            ("--headless --seconds NaN", "--seconds"),
         ] {
             match parse(args(line)) {
                 Err(CliError::Invalid(m)) => assert!(m.contains(needle), "{line}: {m}"),

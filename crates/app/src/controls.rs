@@ -1,5 +1,5 @@
 //! The key map: the report's keys (Space, O, `[`, `]`; W/S and the mouse are in
-//! [`crate::camera`]) and ours (R, N, Tab, 1, 2, H).
+//! [`crate::camera`]) and ours (R, N, Tab, 1, 2, V, H).
 //!
 //! Presses are read once per frame in `Update` and turned into [`Action`] messages, then
 //! applied to resources that the fixed-timestep systems read. So one press is one action
@@ -33,6 +33,8 @@ pub enum Action {
     ToggleInspector,
     /// Open a scene (1, 2).
     Scene(SceneKind),
+    /// Draw the water as a surface / as particles (V): toggles every [`FluidRender`] camera.
+    ToggleRender,
     /// Show / hide the help overlay (H).
     ToggleHelp,
 }
@@ -105,6 +107,12 @@ pub const KEYMAP: &[Binding] = &[
         label: "2",
         action: Action::Scene(SceneKind::Box),
         help: "scene: the small box",
+    },
+    Binding {
+        key: KeyCode::KeyV,
+        label: "V",
+        action: Action::ToggleRender,
+        help: "draw the water as a surface / as particles",
     },
     Binding {
         key: KeyCode::KeyH,
@@ -199,7 +207,7 @@ pub fn rotate_gravity(gravity: Vec3, view_forward: Vec3, degrees: f32) -> Vec3 {
 #[allow(clippy::too_many_arguments)]
 fn apply_actions(
     mut actions: MessageReader<Action>,
-    mut stepping: ResMut<SphStepping>,
+    mut clock: ResMut<Time<Sph>>,
     mut gravity: ResMut<SphGravity>,
     mut emitters: Query<&mut FluidEmitter>,
     camera: Query<&GlobalTransform, With<Camera3d>>,
@@ -207,13 +215,14 @@ fn apply_actions(
     mut load: MessageWriter<LoadScene>,
     scene: Option<Res<crate::scenes::ActiveScene>>,
     mut log: ResMut<ActionLog>,
+    mut fluid_views: Query<&mut FluidRender>,
 ) {
     for &action in actions.read() {
         match action {
-            Action::TogglePause => stepping.toggle(),
+            Action::TogglePause => clock.toggle_pause(),
             Action::StepOnce => {
-                if stepping.paused {
-                    stepping.step_once();
+                if clock.is_paused() {
+                    clock.step_once();
                 }
             }
             Action::ToggleFlow => {
@@ -250,6 +259,11 @@ fn apply_actions(
             }
             Action::ToggleInspector => ui.inspector = !ui.inspector,
             Action::ToggleHelp => ui.help = !ui.help,
+            Action::ToggleRender => {
+                for mut view in &mut fluid_views {
+                    view.mode = view.mode.toggled();
+                }
+            }
         }
         log.applied.push(action);
     }

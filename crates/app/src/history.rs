@@ -98,15 +98,15 @@ impl Plugin for HistoryPlugin {
 
 pub(crate) fn record(
     fluid: Res<FluidParticles>,
-    stepping: Res<SphStepping>,
+    clock: Res<Time<Sph>>,
     real: Res<Time<Real>>,
     mut history: ResMut<StepHistory>,
     mut last_steps: Local<u64>,
 ) {
-    if stepping.steps_taken == *last_steps {
+    if clock.steps_taken() == *last_steps {
         return; // paused: nothing ran
     }
-    *last_steps = stepping.steps_taken;
+    *last_steps = clock.steps_taken();
     let f = fluid.last_frame();
     history.push(StepSample {
         at: real.elapsed_secs_f64(),

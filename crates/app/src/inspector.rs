@@ -50,11 +50,11 @@ pub fn apply_draft(
     Ok((next, pending))
 }
 
-fn solver_name(s: SphSolver) -> &'static str {
+fn solver_name(s: SolverKind) -> &'static str {
     match s {
-        SphSolver::Muller2003 => "Müller 2003 (the report's)",
-        SphSolver::Wcsph => "WCSPH (Tait)",
-        SphSolver::Dfsph => "DFSPH",
+        SolverKind::Muller2003 => "Müller 2003 (the report's)",
+        SolverKind::Wcsph => "WCSPH (Tait)",
+        SolverKind::Dfsph => "DFSPH",
     }
 }
 
@@ -66,8 +66,8 @@ fn inspector(
     mut settings: ResMut<SphSettings>,
     mut gravity: ResMut<SphGravity>,
     mut pending_radius: ResMut<PendingRadius>,
-    mut stepping: ResMut<SphStepping>,
-    mut render: ResMut<SphRenderSettings>,
+    mut clock: ResMut<Time<Sph>>,
+    (mut render, mut fluid_views): (ResMut<SphRenderSettings>, Query<&mut FluidRender>),
     mut emitters: Query<&mut FluidEmitter, With<SpoutEmitter>>,
     fluid: Res<FluidParticles>,
     history: Res<StepHistory>,
@@ -111,19 +111,19 @@ fn inspector(
                 }
             });
             ui.horizontal(|ui| {
-                let label = if stepping.paused {
+                let label = if clock.is_paused() {
                     "▶ run (Space)"
                 } else {
                     "⏸ pause (Space)"
                 };
                 if ui.button(label).clicked() {
-                    stepping.toggle();
+                    clock.toggle_pause();
                 }
                 if ui
-                    .add_enabled(stepping.paused, egui::Button::new("step (N)"))
+                    .add_enabled(clock.is_paused(), egui::Button::new("step (N)"))
                     .clicked()
                 {
-                    stepping.step_once();
+                    clock.step_once();
                 }
             });
 
@@ -141,7 +141,7 @@ fn inspector(
                     egui::ComboBox::from_label("pressure solver")
                         .selected_text(solver_name(d.solver))
                         .show_ui(ui, |ui| {
-                            for s in [SphSolver::Muller2003, SphSolver::Wcsph, SphSolver::Dfsph] {
+                            for s in SolverKind::ALL {
                                 ui.selectable_value(&mut d.solver, s, solver_name(s));
                             }
                         });
@@ -157,7 +157,7 @@ fn inspector(
                             }
                         });
                     match d.solver {
-                        SphSolver::Muller2003 => {
+                        SolverKind::Muller2003 => {
                             number(
                                 ui,
                                 "gas constant k (Pa)",
@@ -170,11 +170,11 @@ fn inspector(
                                 "negative pressures (the report's p = k(ρ−ρ0))",
                             );
                         }
-                        SphSolver::Wcsph => {
+                        SolverKind::Wcsph => {
                             number(ui, "stiffness B (Pa)", &mut d.stiffness, 1000.0, -1e9..=1e9);
                             number(ui, "exponent γ", &mut d.exponent, 0.1, -100.0..=100.0);
                         }
-                        SphSolver::Dfsph => {
+                        SolverKind::Dfsph => {
                             number(
                                 ui,
                                 "density tolerance (%)",
@@ -365,7 +365,11 @@ fn inspector(
             });
 
             egui::CollapsingHeader::new("Rendering").show(ui, |ui| {
-                ui.checkbox(&mut render.visible, "draw particles");
+                ui.checkbox(&mut render.visible, "draw the water");
+                for mut view in &mut fluid_views {
+                    fluid_render_ui(ui, &mut view);
+                }
+                ui.label("particles mode:");
                 ui.horizontal(|ui| {
                     ui.label("colour by");
                     for m in [
@@ -415,6 +419,67 @@ fn inspector(
     }
     draft.settings = Some(d);
     Ok(())
+}
+
+/// The mode of a [`FluidRender`] camera and its surface settings (edited in place only when
+/// something changes, so that change detection sees real edits).
+fn fluid_render_ui(ui: &mut egui::Ui, view: &mut Mut<FluidRender>) {
+    let mut f = (**view).clone();
+    ui.horizontal(|ui| {
+        ui.label("draw as (V)");
+        for m in [FluidRenderMode::Surface, FluidRenderMode::Particles] {
+            ui.selectable_value(&mut f.mode, m, m.name());
+        }
+    });
+    if f.mode == FluidRenderMode::Surface {
+        let s = &mut f.surface;
+        number(
+            ui,
+            "smoothing radius (× r)",
+            &mut s.smoothing_radius,
+            0.05,
+            0.0..=12.0,
+        );
+        int(
+            ui,
+            "smoothing iterations",
+            &mut s.smoothing_iterations,
+            0..=16,
+        );
+        number(
+            ui,
+            "depth range (× r)",
+            &mut s.depth_range,
+            0.05,
+            0.1..=12.0,
+        );
+        number(
+            ui,
+            "splat radius (× r)",
+            &mut s.radius_scale,
+            0.01,
+            0.5..=3.0,
+        );
+        ui.horizontal(|ui| {
+            let c = s.absorption_color.to_srgba();
+            let mut rgb = [c.red, c.green, c.blue];
+            if ui.color_edit_button_rgb(&mut rgb).changed() {
+                s.absorption_color = Color::srgb(rgb[0], rgb[1], rgb[2]);
+            }
+            ui.label("absorption colour");
+        });
+        number(
+            ui,
+            "thickness scale (1/m)",
+            &mut s.thickness_scale,
+            0.5,
+            0.0..=400.0,
+        );
+        number(ui, "refraction", &mut s.refraction, 0.001, 0.0..=0.1);
+    }
+    if f != **view {
+        **view = f;
+    }
 }
 
 /// A drag value for `value` with `label` beside it.
@@ -624,7 +689,7 @@ fn help_overlay(mut contexts: EguiContexts, mut ui_state: ResMut<UiState>) -> Re
 
 fn hint(
     mut contexts: EguiContexts,
-    stepping: Res<SphStepping>,
+    clock: Res<Time<Sph>>,
     scene: Res<ActiveScene>,
     fluid: Res<FluidParticles>,
 ) -> Result {
@@ -637,7 +702,7 @@ fn hint(
                 egui::RichText::new(format!(
                     "{} · {} · {} particles · H: keys · Tab: inspector",
                     scene.kind.name(),
-                    if stepping.paused {
+                    if clock.is_paused() {
                         "paused (Space)"
                     } else {
                         "running"

@@ -1,7 +1,7 @@
 //! # The teapot app
 //!
 //! Water poured from a teapot into a cup on a table in a small room, simulated with
-//! [`bevy_sph`] and drawn as particles, with the controls of the course report it started
+//! [`bevy_sph`] and drawn as a water surface (or as particles: V), with the controls of the course report it started
 //! from, and an egui inspector for every parameter. A second scene, the report's small box,
 //! is for watching the fluid while gravity turns.
 //!
@@ -15,6 +15,7 @@
 //! | [`effects_panel`] | the inspector's Effects section |
 //! | [`history`] | live figures: step history, real-time factor, cost |
 //! | [`capture`] | screenshots and PNG sequences |
+//! | [`headless`] | `--headless`: a scene without window or GPU, measured, one JSON line |
 
 pub mod accuracy_panel;
 pub mod camera;
@@ -22,6 +23,7 @@ pub mod capture;
 pub mod cli;
 pub mod controls;
 pub mod effects_panel;
+pub mod headless;
 pub mod history;
 pub mod inspector;
 pub mod scenes;
@@ -56,7 +58,7 @@ impl Plugin for TeapotAppPlugin {
                 },
             })
             .add_plugins((
-                SphPlugins,
+                SphPlugins::default(),
                 FrameTimeDiagnosticsPlugin::default(),
                 bevy_egui::EguiPlugin::default(),
                 controls::ControlsPlugin,
@@ -77,6 +79,7 @@ impl Plugin for TeapotAppPlugin {
             .insert_resource(Time::<Virtual>::from_max_delta(
                 std::time::Duration::from_secs_f64(MAX_CATCH_UP),
             ))
+            .insert_resource(camera::InitialRender(o.render))
             .insert_resource(SphRenderSettings {
                 speed_range: 1.5,
                 ..default()
@@ -112,18 +115,24 @@ pub fn scene_file_asset_path(path: &std::path::Path) -> String {
     format!("{SCENE_FILE_SOURCE}://{name}")
 }
 
+/// Registers the folder of a `--scene-file` as the [`SCENE_FILE_SOURCE`] asset source (before
+/// `AssetPlugin` is added).
+pub fn register_scene_file_source(app: &mut App, path: &std::path::Path) {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    app.register_asset_source(
+        SCENE_FILE_SOURCE,
+        bevy::asset::io::AssetSourceBuilder::platform_default(&dir.to_string_lossy(), None),
+    );
+}
+
 /// The app as `cargo run --release` starts it: a 1280 × 720 window and [`TeapotAppPlugin`].
 pub fn app(options: Options) -> App {
     let mut app = App::new();
     if let Some(path) = &options.scene_file {
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(std::path::Path::new("."));
-        app.register_asset_source(
-            SCENE_FILE_SOURCE,
-            bevy::asset::io::AssetSourceBuilder::platform_default(&dir.to_string_lossy(), None),
-        );
+        register_scene_file_source(&mut app, path);
     }
     app.add_plugins(
         DefaultPlugins

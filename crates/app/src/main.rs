@@ -1,4 +1,5 @@
-//! `teapot`: the app. `cargo run --release -- --help` lists the options.
+//! `teapot`: the app (or, with `--headless`, a measured run of one of its scenes).
+//! `cargo run --release -- --help` lists the options.
 
 fn main() -> std::process::ExitCode {
     let options = match bevy_sph_app::cli::parse(std::env::args().skip(1)) {
@@ -18,6 +19,27 @@ fn main() -> std::process::ExitCode {
     {
         eprintln!("teapot: --scene-file: {e}");
         return std::process::ExitCode::from(2);
+    }
+    if options.headless {
+        let seconds = options
+            .seconds
+            .unwrap_or(bevy_sph_app::cli::DEFAULT_HEADLESS_SECONDS);
+        return match bevy_sph_app::headless::run(&options, seconds) {
+            Ok(report) => match serde_json::to_string(&report) {
+                Ok(line) => {
+                    println!("{line}");
+                    std::process::ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("teapot --headless: the report does not serialise: {e}");
+                    std::process::ExitCode::FAILURE
+                }
+            },
+            Err(e) => {
+                eprintln!("{e}");
+                std::process::ExitCode::FAILURE
+            }
+        };
     }
     match bevy_sph_app::app(options).run() {
         bevy::app::AppExit::Success => std::process::ExitCode::SUCCESS,

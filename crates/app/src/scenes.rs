@@ -7,7 +7,7 @@ use bevy::prelude::*;
 use bevy::world_serialization::{WorldAssetRoot, WorldInstanceReady};
 use bevy_sph::core::emitter::FluidBlock;
 use bevy_sph::prelude::*;
-use bevy_sph::{SphEffect, SphSceneSystems, SphTimeStep, SphViscosity};
+use bevy_sph::{SphEffect, SphTimeStep, SphViscosity};
 
 /// Which scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Reflect)]
@@ -62,7 +62,7 @@ pub struct SceneOverrides {
     /// Particle budget.
     pub particles: Option<usize>,
     /// Pressure solver.
-    pub solver: Option<SphSolver>,
+    pub solver: Option<SolverKind>,
     /// A scene file (an asset path) whose fluid, settings and effects replace the scene's at
     /// the first load and at every reset (R); opening a scene (1, 2) drops it.
     pub scene_file: Option<String>,
@@ -138,7 +138,7 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             max_particles: 8000,
             // the viscosity is declared in `scene_effects`
             viscosity: SphViscosity::None,
-            solver: SphSolver::Dfsph,
+            solver: SolverKind::Dfsph,
             max_density_error_pct: 0.05,
             time_step: SphTimeStep::Cfl {
                 cfl: 0.4,
@@ -156,7 +156,7 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             max_particles: 8000,
             // the viscosity is declared in `scene_effects`
             viscosity: SphViscosity::None,
-            solver: SphSolver::Dfsph,
+            solver: SolverKind::Dfsph,
             max_density_error_pct: 0.05,
             time_step: SphTimeStep::Cfl {
                 cfl: 0.4,
@@ -280,10 +280,7 @@ impl Plugin for ScenesPlugin {
                 });
             },
         )
-        .add_systems(
-            Update,
-            (load_scene.before(SphSceneSystems), report_scene_files).chain(),
-        );
+        .add_systems(Update, (load_scene, report_scene_files).chain());
     }
 }
 
@@ -537,11 +534,11 @@ mod tests {
             assert_eq!(s.max_particles, 8000, "the report's cap");
             let o = SceneOverrides {
                 particles: Some(123),
-                solver: Some(SphSolver::Wcsph),
+                solver: Some(SolverKind::Wcsph),
                 scene_file: None,
             };
             let s = settings_for(k, &o);
-            assert_eq!((s.max_particles, s.solver), (123, SphSolver::Wcsph));
+            assert_eq!((s.max_particles, s.solver), (123, SolverKind::Wcsph));
         }
     }
 

@@ -89,18 +89,18 @@ fn every_key_of_the_map_acts_once_per_press() {
 fn space_pauses_and_resumes_the_simulation() {
     let mut app = app(1.0);
     press(&mut app, KeyCode::Space, 1);
-    assert!(app.world().resource::<SphStepping>().paused);
-    let taken = app.world().resource::<SphStepping>().steps_taken;
+    assert!(app.world().resource::<Time<Sph>>().is_paused());
+    let taken = app.world().resource::<Time<Sph>>().steps_taken();
     for _ in 0..5 {
         app.update();
     }
     assert_eq!(
-        app.world().resource::<SphStepping>().steps_taken,
+        app.world().resource::<Time<Sph>>().steps_taken(),
         taken,
         "paused"
     );
     press(&mut app, KeyCode::Space, 1);
-    assert!(!app.world().resource::<SphStepping>().paused);
+    assert!(!app.world().resource::<Time<Sph>>().is_paused());
 }
 
 #[test]
@@ -108,12 +108,12 @@ fn n_takes_exactly_one_fixed_step_while_paused() {
     // three fixed steps per frame: the single step must still be one
     let mut app = app(3.0);
     press(&mut app, KeyCode::Space, 1);
-    let taken = app.world().resource::<SphStepping>().steps_taken;
+    let taken = app.world().resource::<Time<Sph>>().steps_taken();
     press(&mut app, KeyCode::KeyN, 1);
     for _ in 0..3 {
         app.update();
     }
-    assert_eq!(app.world().resource::<SphStepping>().steps_taken, taken + 1);
+    assert_eq!(app.world().resource::<Time<Sph>>().steps_taken(), taken + 1);
 }
 
 #[test]
@@ -190,4 +190,30 @@ fn r_and_the_digits_load_scenes_and_tab_h_toggle_panels() {
     let now = app.world().resource::<UiState>().clone();
     assert_eq!(now.inspector, !ui.inspector);
     assert_eq!(now.help, !ui.help);
+}
+
+#[test]
+fn v_switches_the_fluid_cameras_between_surface_and_particles() {
+    let mut app = app(1.0);
+    let fluid_camera = app
+        .world_mut()
+        .spawn((Transform::default(), FluidRender::default()))
+        .id();
+    // a camera that did not ask for fluid is not given the component
+    let other = app.world_mut().spawn(Transform::default()).id();
+    let mode = |app: &App| app.world().get::<FluidRender>(fluid_camera).unwrap().mode;
+    assert_eq!(mode(&app), FluidRenderMode::Surface);
+    press(&mut app, KeyCode::KeyV, 3);
+    assert_eq!(mode(&app), FluidRenderMode::Particles);
+    press(&mut app, KeyCode::KeyV, 1);
+    assert_eq!(mode(&app), FluidRenderMode::Surface);
+    assert!(app.world().get::<FluidRender>(other).is_none());
+    // the surface settings survive the round trip
+    assert_eq!(
+        app.world()
+            .get::<FluidRender>(fluid_camera)
+            .unwrap()
+            .surface,
+        FluidSurface::default()
+    );
 }

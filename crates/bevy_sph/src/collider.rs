@@ -2,6 +2,7 @@
 //! particles or an analytic collider; [`SphColliderHierarchy`] on a glTF scene root does that
 //! for the meshes the scene spawns.
 
+use crate::clock::Sph;
 use crate::fluid::FluidParticles;
 use bevy::gltf::GltfMeshName;
 use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
@@ -236,11 +237,49 @@ type MeshNames = (
 type ColliderItem = (
     Entity,
     &'static SphCollider,
-    &'static GlobalTransform,
     Option<&'static Name>,
     Option<&'static Mesh3d>,
     Option<&'static mut SphColliderBody>,
 );
+
+/// What [`current_global_transform`] reads of an entity and its ancestors.
+pub(crate) type HierarchyItem = (
+    Option<&'static Transform>,
+    Option<&'static GlobalTransform>,
+    Option<&'static ChildOf>,
+);
+
+/// The entity's global transform as its `Transform` and its ancestors' make it now: the
+/// local transforms composed up the hierarchy, so that a move made in this schedule, before
+/// Bevy's transform propagation (in `PostUpdate`), counts in this step. An ancestor without a
+/// `Transform` contributes its `GlobalTransform` (or nothing) and ends the walk.
+pub(crate) fn current_global_transform(
+    entity: Entity,
+    hierarchy: &Query<HierarchyItem>,
+) -> GlobalTransform {
+    let mut global = GlobalTransform::IDENTITY;
+    let mut at = Some(entity);
+    // a hierarchy deeper than this is a cycle or a mistake; what was composed so far stands
+    for _ in 0..256 {
+        let Some(e) = at else {
+            break;
+        };
+        let Ok((local, propagated, parent)) = hierarchy.get(e) else {
+            break;
+        };
+        match local {
+            Some(t) => global = GlobalTransform::from(*t) * global,
+            None => {
+                if let Some(g) = propagated {
+                    global = *g * global;
+                }
+                break;
+            }
+        }
+        at = parent.map(ChildOf::parent);
+    }
+    global
+}
 
 /// Observer: a scene instance is ready; build colliders for its meshes.
 pub(crate) fn build_hierarchy_colliders(
@@ -472,30 +511,35 @@ fn angular_velocity(from: Quat, to: Quat, dt: f32) -> Vec3 {
 
 /// Keeps the core's boundary sets and analytic colliders in step with the [`SphCollider`]
 /// entities.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn sync_colliders(
     mut commands: Commands,
     mut fluid: ResMut<FluidParticles>,
     meshes: Option<Res<Assets<Mesh>>>,
-    time: Res<Time>,
+    clock: Res<Time<Sph>>,
     mut colliders: Query<ColliderItem>,
+    hierarchy: Query<HierarchyItem>,
     mut removed: RemovedComponents<SphCollider>,
-    mut orphans: Query<&mut SphColliderBody, Without<SphCollider>>,
+    orphans: Query<(), (With<SphColliderBody>, Without<SphCollider>)>,
 ) {
-    let dt = time.delta_secs();
+    let dt = clock.delta_secs();
     let spacing = fluid.world().settings().spacing();
-    let (world, scene_colliders, _) = fluid.world_and_scene();
+    // colliders removed from their entity, or despawned with it
     for entity in removed.read() {
-        if let Ok(body) = orphans.get_mut(entity) {
-            if let Some(id) = body.boundary {
-                world.boundaries.remove(id);
-            }
+        if let Some(id) = fluid.collider_sets.remove(&entity) {
+            fluid.world_mut().boundaries.remove(id);
+        }
+        if orphans.contains(entity) {
             commands.entity(entity).remove::<SphColliderBody>();
         }
     }
+    let mut new_sets = Vec::new();
+    let (world, scene_colliders, _) = fluid.world_and_scene();
     // the scene file's analytic colliders, then the entities'
     world.colliders.clear();
     world.colliders.extend_from_slice(scene_colliders);
-    for (entity, collider, transform, name, mesh3d, body) in &mut colliders {
+    for (entity, collider, name, mesh3d, body) in &mut colliders {
+        let transform = current_global_transform(entity, &hierarchy);
         let (scale, rotation, translation) = transform.to_scale_rotation_translation();
         let mut body = match body {
             Some(b) => b,
@@ -519,6 +563,14 @@ pub(crate) fn sync_colliders(
             (Vec3::ZERO, Vec3::ZERO)
         };
         body.last_pose = Some((translation, rotation));
+        // a handle into another world (the fluid resource was replaced) or to a removed set:
+        // sample the collider into this world
+        if body
+            .boundary
+            .is_some_and(|id| !world.boundaries.contains(id))
+        {
+            body.rebuild();
+        }
         match collider.representation {
             ColliderRepresentation::Analytic => {
                 if let Some(mut c) = analytic(&collider.shape, scale, translation, rotation) {
@@ -551,9 +603,10 @@ pub(crate) fn sync_colliders(
                                 translation,
                                 rotation,
                             };
-                            body.boundary = Some(
-                                world.add_boundary(BoundarySet::new(label, motion, points, pose)),
-                            );
+                            let id =
+                                world.add_boundary(BoundarySet::new(label, motion, points, pose));
+                            body.boundary = Some(id);
+                            new_sets.push((entity, id));
                         }
                         Err(e) => {
                             error!("bevy_sph: collider {entity} cannot be built: {e}");
@@ -576,4 +629,5 @@ pub(crate) fn sync_colliders(
             }
         }
     }
+    fluid.collider_sets.extend(new_sets);
 }

@@ -1,11 +1,14 @@
 //! Bevy diagnostics of the fluid: particle count, step time, substeps, density error, and the
 //! time of each opt-in effect that runs.
 
+use crate::SphSystems;
+use crate::clock::sph_clock_advanced;
 use crate::fluid::FluidParticles;
 use bevy::diagnostic::{
     Diagnostic, DiagnosticMeasurement, DiagnosticPath, Diagnostics, DiagnosticsStore,
     RegisterDiagnostic,
 };
+use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::platform::time::Instant;
 use bevy::prelude::*;
 use sph::effects::{EFFECT_KINDS, Effect, EffectKind};
@@ -53,11 +56,39 @@ pub fn effect_runs(world: &FluidWorld, kind: EffectKind) -> bool {
             && world.base_viscosity().is_some_and(|v| v.accelerates()))
 }
 
-/// Registers the fluid diagnostics and records them after every fixed step.
-pub struct SphDiagnosticsPlugin;
+/// Registers the fluid diagnostics and records them in [`SphSystems::Writeback`] after every
+/// step of the fluid, in the schedule [`SphPlugins`](crate::SphPlugins) hands it (default
+/// [`FixedUpdate`]). Nothing is recorded while `Time<Sph>` is paused.
+#[derive(Debug, Clone)]
+pub struct SphDiagnosticsPlugin {
+    schedule: InternedScheduleLabel,
+}
+
+impl Default for SphDiagnosticsPlugin {
+    fn default() -> Self {
+        Self::new(FixedUpdate)
+    }
+}
+
+impl SphDiagnosticsPlugin {
+    /// Records the diagnostics in `schedule`, the schedule the fluid steps in.
+    pub fn new(schedule: impl ScheduleLabel) -> Self {
+        Self {
+            schedule: schedule.intern(),
+        }
+    }
+}
 
 impl Plugin for SphDiagnosticsPlugin {
     fn build(&self, app: &mut App) {
+        app.add_systems(
+            self.schedule,
+            (record_diagnostics, record_effect_diagnostics)
+                .run_if(resource_exists::<DiagnosticsStore>)
+                .run_if(resource_exists::<FluidParticles>)
+                .run_if(sph_clock_advanced)
+                .in_set(SphSystems::Writeback),
+        );
         for path in [
             PARTICLES,
             STEP_MS,

@@ -1,5 +1,6 @@
 //! Emitter and kill-volume components.
 
+use crate::collider::{HierarchyItem, current_global_transform};
 use crate::fluid::FluidParticles;
 use bevy::prelude::*;
 use sph::emitter::{KillVolume, NozzleEmitter};
@@ -46,7 +47,8 @@ pub struct FluidKillVolume {
 /// Keeps the core's emitters in step with the [`FluidEmitter`] entities.
 pub(crate) fn sync_emitters(
     mut fluid: ResMut<FluidParticles>,
-    emitters: Query<(Entity, &FluidEmitter, &GlobalTransform)>,
+    emitters: Query<(Entity, &FluidEmitter)>,
+    hierarchy: Query<HierarchyItem>,
     mut removed: RemovedComponents<FluidEmitter>,
 ) {
     for entity in removed.read() {
@@ -60,7 +62,8 @@ pub(crate) fn sync_emitters(
             }
         }
     }
-    for (entity, emitter, transform) in &emitters {
+    for (entity, emitter) in &emitters {
+        let transform = current_global_transform(entity, &hierarchy);
         let (_, rotation, translation) = transform.to_scale_rotation_translation();
         let nozzle = NozzleEmitter {
             position: translation,
@@ -87,12 +90,14 @@ pub(crate) fn sync_emitters(
 /// Rebuilds the core's kill volumes: the scene file's, then the [`FluidKillVolume`] entities'.
 pub(crate) fn sync_kill_volumes(
     mut fluid: ResMut<FluidParticles>,
-    volumes: Query<(&FluidKillVolume, &GlobalTransform)>,
+    volumes: Query<(Entity, &FluidKillVolume)>,
+    hierarchy: Query<HierarchyItem>,
 ) {
     let (world, _, scene_kill_volumes) = fluid.world_and_scene();
     world.kill_volumes.clear();
     world.kill_volumes.extend_from_slice(scene_kill_volumes);
-    for (v, t) in &volumes {
+    for (entity, v) in &volumes {
+        let t = current_global_transform(entity, &hierarchy);
         let (scale, _, centre) = t.to_scale_rotation_translation();
         let half = v.half_extents * scale.abs();
         world.kill_volumes.push(KillVolume {

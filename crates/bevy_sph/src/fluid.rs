@@ -21,6 +21,9 @@ pub struct FluidParticles {
     scene_error: Option<String>,
     last_frame: FrameStats,
     pub(crate) emitter_slots: HashMap<Entity, usize>,
+    /// The boundary set of each collider entity, so that a despawned entity's set is removed
+    /// (a handle of a replaced world finds nothing, so stale entries are harmless).
+    pub(crate) collider_sets: HashMap<Entity, sph::boundary::BoundaryId>,
     /// Analytic colliders and kill volumes of the applied scene file; the entity ones are
     /// added to them at every fixed step.
     pub(crate) scene_colliders: Vec<Collider>,
@@ -37,6 +40,7 @@ impl FluidParticles {
             scene_error: None,
             last_frame: FrameStats::default(),
             emitter_slots: HashMap::default(),
+            collider_sets: HashMap::default(),
             scene_colliders: Vec::new(),
             scene_kill_volumes: Vec::new(),
         })

@@ -7,10 +7,13 @@
 //! Units are SI (m, s, kg/m³); shapes are given in the entity's local frame, scaled by its
 //! transform.
 //!
+//! [`SphPlugins`] is the group; `SphPlugins::new(schedule)` hands one schedule (default
+//! [`FixedUpdate`](bevy::app::FixedUpdate)) to every member:
+//!
 //! | plugin | what it does |
 //! | --- | --- |
-//! | [`SphPlugin`] | settings, effects, the fluid resource, the systems in [`SphSystems`] (schedule injectable, default [`FixedUpdate`](bevy::app::FixedUpdate)), pause and single step; scene files with `AssetPlugin` |
-//! | [`SphDiagnosticsPlugin`] | particle count, step time, substeps, density error, time per effect in Bevy's `DiagnosticsStore` |
+//! | [`SphPlugin`] | settings, effects, the fluid resource, the clock `Time<Sph>` (pause, single step, slow motion), the systems in [`SphSystems`]; scene files with `AssetPlugin` |
+//! | [`SphDiagnosticsPlugin`] | particle count, step time, substeps, density error, time per effect in Bevy's `DiagnosticsStore` (in [`SphSystems::Writeback`]) |
 //! | `SphRenderPlugin` (feature `render`) | every particle in one instanced draw, coloured by speed, density or pressure |
 //!
 //! | component / resource | meaning |
@@ -19,7 +22,8 @@
 //! | [`SphColliderHierarchy`] | on a glTF scene root: colliders for the meshes it names, once the scene has spawned |
 //! | [`FluidEmitter`] | a nozzle at the entity's transform, pouring along its forward axis |
 //! | [`FluidKillVolume`] | removes the particles that enter it |
-//! | [`SphSettings`], [`SphGravity`], [`SphStepping`] | numerics, gravity, pause / single step |
+//! | [`SphSettings`], [`SphGravity`] | numerics, gravity |
+//! | `Time<`[`Sph`]`>` ([`SphTime`]) | the fluid's clock: pause, single step, relative speed |
 //! | [`SphEffects`] | the opt-in effects the fluid runs (viscosity, XSPH, surface tension and adhesion, vorticity confinement, boundary friction) |
 //! | [`SphSceneAsset`], [`LoadSphScene`] | a scene file (RON) through the `AssetServer`, and the message that applies it |
 //!
@@ -33,7 +37,7 @@
 //!     App::new()
 //!         // 8 mm particles: the cup below is ten particles across
 //!         .insert_resource(SphSettings { particle_radius: 0.008, ..default() })
-//!         .add_plugins((DefaultPlugins, SphPlugins))
+//!         .add_plugins((DefaultPlugins, SphPlugins::default()))
 //!         .add_systems(Startup, setup)
 //!         .run();
 //! }
@@ -47,6 +51,8 @@
 //!     ));
 //!     commands.spawn((
 //!         Camera3d::default(),
+//!         // this camera draws the water (as a surface)
+//!         FluidRender::default(),
 //!         Transform::from_xyz(0.4, 0.4, 0.5).looking_at(Vec3::new(0.0, 0.1, 0.0), Vec3::Y),
 //!     ));
 //! }
@@ -66,10 +72,12 @@
 //!
 //! [`ColliderMotion::Static`] (the default) never moves; [`ColliderMotion::Kinematic`]
 //! ([`SphCollider::kinematic`]) follows its transform: move it like any entity. Its linear and
-//! angular velocity are the change of its `GlobalTransform` since the last fixed step divided
-//! by the step (Bevy propagates transforms in `PostUpdate`, so a move reaches the fluid at the
-//! next fixed step); its boundary particles travel from the old pose to the new one over the
-//! substeps and push the fluid with that velocity.
+//! angular velocity are the change of its pose since the last step divided by the step; its
+//! boundary particles travel from the old pose to the new one over the substeps and push the
+//! fluid with that velocity. The pose is the entity's `Transform` composed with its
+//! ancestors' *at the step*, not the `GlobalTransform` Bevy propagates later in `PostUpdate`:
+//! a collider moved in the schedule before [`SphSystems::SyncColliders`] is where the step
+//! puts it, with no lag (emitters and kill volumes likewise).
 //!
 //! ```
 //! use bevy::prelude::*;
@@ -157,7 +165,7 @@
 //!
 //! ## Settings
 //!
-//! [`SphSettings`] holds the numerics: the solver ([`SphSolver::Dfsph`], the default, is
+//! [`SphSettings`] holds the numerics: the solver ([`SolverKind::Dfsph`], the default, is
 //! incompressible to `max_density_error_pct`; `Wcsph` and `Muller2003` are compressible), the
 //! kernel, particle radius, viscosity, budget and time-step mode; [`SphGravity`] the gravity.
 //! Changes apply at the next fixed step. The fluid is built from the settings present when the
@@ -190,7 +198,7 @@
 //! use bevy_sph::{SphTimeStep, prelude::*};
 //!
 //! let settings = SphSettings {
-//!     solver: SphSolver::Dfsph,
+//!     solver: SolverKind::Dfsph,
 //!     max_density_error_pct: 0.05,
 //!     particle_radius: 0.004,
 //!     kinematic_viscosity: 1.0e-3,
@@ -278,7 +286,7 @@
 //!     }
 //! }
 //! App::new()
-//!     .add_plugins((DefaultPlugins, SphPlugins))
+//!     .add_plugins((DefaultPlugins, SphPlugins::default()))
 //!     .add_systems(Startup, open)
 //!     .add_systems(Update, report)
 //!     .run();
@@ -286,20 +294,21 @@
 //!
 //! ## Stepping and scheduling
 //!
-//! [`SphStepping`] pauses the fluid ([`SphStepping::toggle`]) and takes single fixed steps
-//! while paused ([`SphStepping::step_once`]). [`SphPlugin::new`] runs the systems in another
-//! schedule; each run advances the fluid by that schedule's delta time. Order your systems
-//! against [`SphSystems`], chained `SyncColliders` → `Emit` → `Step` → `Writeback`: before
-//! `SyncColliders` to change emitter or collider components for this step, after `Step` to
-//! read its result.
+//! The fluid keeps its own clock, `Time<`[`Sph`]`>`: [`SphTime::toggle_pause`] pauses it,
+//! [`SphTime::step_once`] takes single steps while paused, [`SphTime::set_relative_speed`]
+//! slows it down; its `elapsed()` is the simulated time. [`SphPlugins::new`] runs every
+//! member in another schedule; each run advances the fluid by that schedule's delta time.
+//! Order your systems against [`SphSystems`], chained `First` → `Prepare` → `SyncColliders` →
+//! `Emit` → `Step` → `Writeback` → `Last`: before `SyncColliders` to move colliders and
+//! emitters for this step, after `Step` to read its result.
 //!
 //! ```no_run
 //! use bevy::prelude::*;
 //! use bevy_sph::prelude::*;
 //!
-//! fn keys(keys: Res<ButtonInput<KeyCode>>, mut stepping: ResMut<SphStepping>) {
+//! fn keys(keys: Res<ButtonInput<KeyCode>>, mut clock: ResMut<Time<Sph>>) {
 //!     if keys.just_pressed(KeyCode::Space) {
-//!         stepping.toggle();
+//!         clock.toggle_pause();
 //!     }
 //! }
 //! fn steer(emitters: Query<&mut FluidEmitter>) {}
@@ -307,7 +316,7 @@
 //!
 //! App::new()
 //!     // one fluid step per frame instead of per fixed step
-//!     .add_plugins((DefaultPlugins, SphPlugins.build().set(SphPlugin::new(Update))))
+//!     .add_plugins((DefaultPlugins, SphPlugins::new(Update)))
 //!     .add_systems(Update, (keys, steer.before(SphSystems::SyncColliders)))
 //!     .add_systems(Update, measure.after(SphSystems::Step))
 //!     .run();
@@ -344,20 +353,24 @@
 //!
 //! ## Rendering
 //!
-//! With the `render` feature, `SphRenderPlugin` draws every particle as a small shaded sphere
-//! in one instanced draw. `SphRenderSettings` chooses what the colour shows
-//! (`ParticleColorMode::Speed`, `Density` or `Pressure`, each over its own range), the drawn
-//! size (`radius_scale`) and whether the particles are drawn at all (`visible`). To draw the
-//! fluid your own way, disable the plugin and read [`FluidParticles`].
+//! With the `render` feature, `SphRenderPlugin` draws the fluid into every camera that has a
+//! `FluidRender` component; a camera without one draws no fluid and is left untouched.
+//! `FluidRender::mode` is `FluidRenderMode::Surface` (the default: a smoothed, transparent
+//! screen-space water surface, set up by `FluidSurface`) or `FluidRenderMode::Particles`
+//! (every particle as a shaded sphere, for debugging). `SphRenderSettings` chooses what the
+//! particle colour shows (`ParticleColorMode::Speed`, `Density` or `Pressure`, each over its
+//! own range), the drawn size (`radius_scale`) and whether the fluid is drawn at all
+//! (`visible`). To draw the fluid your own way, disable the plugin and read
+//! [`FluidParticles`].
 //!
 //! ```no_run
 //! use bevy::prelude::*;
 //! use bevy_sph::prelude::*;
 //!
 //! let colours = SphRenderSettings { color_mode: ParticleColorMode::Density, ..default() };
-//! App::new().add_plugins((DefaultPlugins, SphPlugins)).insert_resource(colours).run();
+//! App::new().add_plugins((DefaultPlugins, SphPlugins::default())).insert_resource(colours).run();
 //! // or without particle rendering
-//! App::new().add_plugins((DefaultPlugins, SphPlugins.build().disable::<SphRenderPlugin>()));
+//! App::new().add_plugins((DefaultPlugins, SphPlugins::default().build().disable::<SphRenderPlugin>()));
 //! ```
 //!
 //! ## Headless
@@ -376,7 +389,7 @@
 //! let tick = TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / 60.0));
 //! app.insert_resource(SphSettings { particle_radius: 0.02, ..default() })
 //!     .add_plugins((MinimalPlugins, TransformPlugin))
-//!     .add_plugins(SphPlugins.build().disable::<SphRenderPlugin>())
+//!     .add_plugins(SphPlugins::default().build().disable::<SphRenderPlugin>())
 //!     .insert_resource(tick);
 //! app.world_mut().spawn((SphCollider::tank(Vec3::splat(0.2), 0.04), Transform::default()));
 //! let (min, max) = (Vec3::splat(-0.18), Vec3::new(0.18, 0.0, 0.18));
@@ -390,6 +403,7 @@
 //! assert!(fluid.world().positions().iter().all(|p| p.y > -0.25), "the tank holds it");
 //! ```
 
+pub mod clock;
 pub mod collider;
 pub mod diagnostics;
 pub mod effects;
@@ -401,6 +415,7 @@ pub mod render;
 pub mod scene_file;
 pub mod settings;
 
+pub use clock::{Sph, SphTime};
 pub use collider::{
     ColliderMotion, ColliderRepresentation, SphCollider, SphColliderBody, SphColliderHierarchy,
     SphColliderHierarchyFailed, SphColliderShape, SphCollidersReady,
@@ -411,14 +426,14 @@ pub use emitter::{FluidEmitter, FluidKillVolume};
 pub use fluid::FluidParticles;
 pub use plugin::{SphPlugin, SphPlugins, SphSystems};
 #[cfg(feature = "render")]
-pub use render::{ParticleColorMode, SphRenderPlugin, SphRenderSettings};
+pub use render::{
+    FluidRender, FluidRenderMode, FluidSurface, ParticleColorMode, SphRenderPlugin,
+    SphRenderSettings,
+};
 pub use scene_file::{
     LoadSphScene, SphSceneAsset, SphSceneError, SphSceneFailed, SphSceneFile, SphSceneLoaded,
-    SphSceneSystems,
 };
-pub use settings::{
-    SphGravity, SphKernel, SphSettings, SphSolver, SphStepping, SphTimeStep, SphViscosity,
-};
+pub use settings::{SolverKind, SphGravity, SphKernel, SphSettings, SphTimeStep, SphViscosity};
 
 /// The Bevy-free SPH core.
 pub use sph as core;
@@ -427,11 +442,14 @@ pub use sph as core;
 pub mod prelude {
     pub use crate::{
         ColliderMotion, ColliderRepresentation, FluidEmitter, FluidKillVolume, FluidParticles,
-        LoadSphScene, SphCollider, SphColliderHierarchy, SphColliderHierarchyFailed,
-        SphColliderShape, SphCollidersReady, SphEffect, SphEffects, SphGravity, SphPlugin,
-        SphPlugins, SphSceneAsset, SphSceneFailed, SphSceneLoaded, SphSettings, SphSolver,
-        SphStepping, SphSystems,
+        LoadSphScene, SolverKind, Sph, SphCollider, SphColliderHierarchy,
+        SphColliderHierarchyFailed, SphColliderShape, SphCollidersReady, SphEffect, SphEffects,
+        SphGravity, SphPlugin, SphPlugins, SphSceneAsset, SphSceneFailed, SphSceneLoaded,
+        SphSettings, SphSystems, SphTime,
     };
     #[cfg(feature = "render")]
-    pub use crate::{ParticleColorMode, SphRenderPlugin, SphRenderSettings};
+    pub use crate::{
+        FluidRender, FluidRenderMode, FluidSurface, ParticleColorMode, SphRenderPlugin,
+        SphRenderSettings,
+    };
 }

@@ -1,38 +1,59 @@
-//! [`SphPlugin`], [`SphPlugins`] and the system sets of a fixed step.
+//! [`SphPlugin`], [`SphPlugins`] and the system sets of a step of the fluid.
 
+use crate::clock::{Sph, advance_clock, sph_clock_advanced};
 use crate::collider::{
     SphColliderHierarchyFailed, SphCollidersReady, build_hierarchy_colliders, sync_colliders,
     watch_hierarchy_loads,
 };
-use crate::diagnostics::{SphDiagnosticsPlugin, record_diagnostics, record_effect_diagnostics};
+use crate::diagnostics::SphDiagnosticsPlugin;
 use crate::effects::{SphEffect, SphEffects, apply_effects};
 use crate::emitter::{sync_emitters, sync_kill_volumes};
 use crate::fluid::FluidParticles;
 use crate::scene_file::{
     LoadSphScene, SphSceneAsset, SphSceneFailed, SphSceneFile, SphSceneLoaded, SphSceneLoader,
-    SphSceneSystems, apply_scene_files,
+    apply_scene_files,
 };
-use crate::settings::{SphGravity, SphSettings, SphStepping};
+use crate::settings::{SphGravity, SphSettings};
 use bevy::app::PluginGroupBuilder;
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
 
-/// The phases of a fixed step, chained in this order.
+/// The phases of a step of the fluid, chained in this order in the plugin's schedule
+/// ([`FixedUpdate`] unless [`SphPlugins::new`] names another).
+///
+/// | set | what runs |
+/// | --- | --- |
+/// | `First` | nothing of the plugin's: for a game's systems that must run before everything |
+/// | `Prepare` | the clock `Time<Sph>` advances (or not, if paused); scene files ([`LoadSphScene`]) apply; changed [`SphSettings`], [`SphGravity`] and [`SphEffects`] apply; glTF collider hierarchies that failed to load are reported |
+/// | `SyncColliders` | [`SphCollider`](crate::SphCollider) entities → the core's boundary sets and analytic colliders, at their transforms *now* (their `Transform`s composed up the hierarchy, not last frame's `GlobalTransform`) |
+/// | `Emit` | [`FluidEmitter`](crate::FluidEmitter) and [`FluidKillVolume`](crate::FluidKillVolume) entities → the core's emitters and kill volumes |
+/// | `Step` | the core's step by the clock's delta (CFL substeps), if the clock advanced |
+/// | `Writeback` | statistics → Bevy diagnostics ([`SphDiagnosticsPlugin`]) |
+/// | `Last` | nothing of the plugin's: for a game's systems that read the step's result |
+///
+/// A system that moves a collider or an emitter in the same schedule, ordered
+/// `.before(SphSystems::SyncColliders)` (or in `First`), is seen by the step of that run.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SphSystems {
-    /// Settings, effects ([`SphEffects`]), collider transforms and shapes → core boundary sets
-    /// and analytic colliders.
+    /// Before everything of the plugin's.
+    First,
+    /// The clock, scene files, settings and effects.
+    Prepare,
+    /// Collider components → core boundary sets and analytic colliders.
     SyncColliders,
     /// Emitter and kill-volume components → core emitters and kill volumes.
     Emit,
-    /// The core's step: CFL substeps that fill the fixed step.
+    /// The core's step: CFL substeps that fill the clock's delta.
     Step,
     /// Statistics → diagnostics.
     Writeback,
+    /// After everything of the plugin's.
+    Last,
 }
 
-/// The fluid simulation: settings, effects, the [`FluidParticles`] resource, the systems of a
-/// step and, with `AssetPlugin`, scene files ([`SphSceneAsset`]).
+/// The fluid simulation: settings, effects, the [`FluidParticles`] resource, the clock
+/// `Time<Sph>`, the systems of a step and, with `AssetPlugin`, scene files
+/// ([`SphSceneAsset`]). Usually added through [`SphPlugins`], which hands it the schedule.
 #[derive(Debug, Clone)]
 pub struct SphPlugin {
     schedule: InternedScheduleLabel,
@@ -76,7 +97,7 @@ impl Plugin for SphPlugin {
     fn build(&self, app: &mut App) {
         app.register_type::<SphSettings>()
             .register_type::<SphGravity>()
-            .register_type::<SphStepping>()
+            .register_type::<Time<Sph>>()
             .register_type::<crate::SphCollider>()
             .register_type::<crate::SphColliderHierarchy>()
             .register_type::<crate::FluidEmitter>()
@@ -84,15 +105,13 @@ impl Plugin for SphPlugin {
             .register_type::<SphEffects>()
             .init_resource::<SphSettings>()
             .init_resource::<SphGravity>()
-            .init_resource::<SphStepping>()
             .add_message::<SphCollidersReady>()
             .add_message::<SphColliderHierarchyFailed>()
             .add_message::<LoadSphScene>()
             .add_message::<SphSceneLoaded>()
             .add_message::<SphSceneFailed>()
             .init_resource::<SphSceneFile>()
-            .add_observer(build_hierarchy_colliders)
-            .add_systems(Update, watch_hierarchy_loads);
+            .add_observer(build_hierarchy_colliders);
         // The fluid is made from the settings present now; settings inserted later are applied
         // at the first fixed step (while there are no particles even the radius can change).
         if !app.world().contains_resource::<FluidParticles>() {
@@ -124,31 +143,32 @@ impl Plugin for SphPlugin {
         if fluid.world().effects().is_empty() {
             let _ = fluid.world_mut().set_effects(effects);
         }
-        app.configure_sets(
+        app.init_resource::<Time<Sph>>().configure_sets(
             self.schedule,
             (
+                SphSystems::First,
+                SphSystems::Prepare,
                 SphSystems::SyncColliders,
                 SphSystems::Emit,
                 SphSystems::Step,
                 SphSystems::Writeback,
+                SphSystems::Last,
             )
                 .chain(),
         );
         app.add_systems(
             self.schedule,
             (
-                (apply_settings, apply_effects, sync_colliders)
+                (advance_clock, apply_settings, apply_effects)
                     .chain()
-                    .in_set(SphSystems::SyncColliders),
+                    .in_set(SphSystems::Prepare),
+                watch_hierarchy_loads.in_set(SphSystems::Prepare),
+                sync_colliders.in_set(SphSystems::SyncColliders),
                 (sync_emitters, sync_kill_volumes).in_set(SphSystems::Emit),
-                step_fluid.in_set(SphSystems::Step),
+                step_fluid
+                    .run_if(sph_clock_advanced)
+                    .in_set(SphSystems::Step),
             ),
-        );
-        app.add_systems(
-            self.schedule,
-            (record_diagnostics, record_effect_diagnostics)
-                .run_if(resource_exists::<bevy::diagnostic::DiagnosticsStore>)
-                .in_set(SphSystems::Writeback),
         );
     }
 
@@ -157,7 +177,13 @@ impl Plugin for SphPlugin {
         if app.world().contains_resource::<AssetServer>() {
             app.init_asset::<SphSceneAsset>()
                 .init_asset_loader::<SphSceneLoader>()
-                .add_systems(Update, apply_scene_files.in_set(SphSceneSystems));
+                .add_systems(
+                    self.schedule,
+                    apply_scene_files
+                        .after(advance_clock)
+                        .before(apply_settings)
+                        .in_set(SphSystems::Prepare),
+                );
         }
     }
 }
@@ -198,34 +224,59 @@ fn apply_settings(
     }
 }
 
-/// Advances the fluid by the schedule's delta time, unless paused.
-fn step_fluid(
-    time: Res<Time>,
-    mut stepping: ResMut<SphStepping>,
-    mut fluid: ResMut<FluidParticles>,
-) {
-    if !stepping.take_step() {
-        return;
-    }
-    let dt = time.delta_secs();
-    if dt <= 0.0 {
-        return;
-    }
-    let frame = fluid.world_mut().advance(dt);
+/// Advances the fluid by the clock's delta (run only when `Time<Sph>` advanced).
+fn step_fluid(clock: Res<Time<Sph>>, mut fluid: ResMut<FluidParticles>) {
+    let frame = fluid.world_mut().advance(clock.delta_secs());
     fluid.set_last_frame(frame);
-    stepping.steps_taken += 1;
 }
 
-/// All of bevy_sph's plugins: [`SphPlugin`], [`SphDiagnosticsPlugin`] and, with the `render`
-/// feature, `SphRenderPlugin`. Disable or replace one with
-/// `SphPlugins.build().disable::<SphRenderPlugin>()`.
-pub struct SphPlugins;
+/// All of bevy_sph's plugins, each running in the same schedule: [`SphPlugin`],
+/// [`SphDiagnosticsPlugin`] and, with the `render` feature, `SphRenderPlugin`.
+///
+/// `SphPlugins::default()` steps the fluid in [`FixedUpdate`]; [`SphPlugins::new`] takes
+/// another schedule and hands it to every member. Disable or replace a member with
+/// `SphPlugins::default().build().disable::<SphRenderPlugin>()`.
+#[derive(Debug, Clone)]
+pub struct SphPlugins {
+    /// The simulation plugin, which holds the schedule and the declared effects.
+    plugin: SphPlugin,
+}
+
+impl Default for SphPlugins {
+    fn default() -> Self {
+        Self::new(FixedUpdate)
+    }
+}
+
+impl SphPlugins {
+    /// The plugins, stepping the fluid in `schedule` (each run advances it by the schedule's
+    /// delta time).
+    pub fn new(schedule: impl ScheduleLabel) -> Self {
+        Self {
+            plugin: SphPlugin::new(schedule),
+        }
+    }
+
+    /// Declares the effects the fluid runs ([`SphPlugin::with_effects`]).
+    pub fn with_effects(self, effects: impl IntoIterator<Item = impl Into<SphEffect>>) -> Self {
+        Self {
+            plugin: self.plugin.with_effects(effects),
+        }
+    }
+
+    /// Declares one more effect ([`SphPlugin::with_effect`]).
+    pub fn with_effect(self, effect: impl Into<SphEffect>) -> Self {
+        Self {
+            plugin: self.plugin.with_effect(effect),
+        }
+    }
+}
 
 impl PluginGroup for SphPlugins {
     fn build(self) -> PluginGroupBuilder {
         let group = PluginGroupBuilder::start::<Self>()
-            .add(SphDiagnosticsPlugin)
-            .add(SphPlugin::default());
+            .add(SphDiagnosticsPlugin::new(self.plugin.schedule))
+            .add(self.plugin);
         #[cfg(feature = "render")]
         let group = group.add(crate::render::SphRenderPlugin);
         group

@@ -6,7 +6,6 @@
 //! the field, the running scene stays exactly as it was, and a hot-reloaded broken edit keeps
 //! the last good scene.
 
-use crate::collider::SphColliderBody;
 use crate::effects::SphEffects;
 use crate::fluid::FluidParticles;
 use crate::settings::{SphGravity, SphSettings};
@@ -162,12 +161,6 @@ pub struct SphSceneFailed {
     pub error: SphSceneError,
 }
 
-/// The system that applies scene files (in `Update`): order a system that writes
-/// [`LoadSphScene`] or replaces [`FluidParticles`] with commands `.before(SphSceneSystems)` to
-/// have the file applied in the same frame, over its changes.
-#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct SphSceneSystems;
-
 /// The scene file last asked for with [`LoadSphScene`].
 #[derive(Resource, Debug, Default)]
 pub struct SphSceneFile {
@@ -203,12 +196,11 @@ fn failure(event: &AssetLoadFailedEvent<SphSceneAsset>) -> SphSceneError {
 
 /// The resources a scene replaces, and the reports.
 #[derive(bevy::ecs::system::SystemParam)]
-pub(crate) struct SceneTargets<'w, 's> {
+pub(crate) struct SceneTargets<'w> {
     fluid: ResMut<'w, FluidParticles>,
     settings: ResMut<'w, SphSettings>,
     gravity: ResMut<'w, SphGravity>,
     effects: ResMut<'w, SphEffects>,
-    bodies: Query<'w, 's, &'static mut SphColliderBody>,
     loaded: MessageWriter<'w, SphSceneLoaded>,
     failed: MessageWriter<'w, SphSceneFailed>,
 }
@@ -262,9 +254,6 @@ pub(crate) fn apply_scene_files(
     *targets.settings = settings;
     targets.gravity.0 = gravity;
     *targets.effects = effects;
-    for mut body in &mut targets.bodies {
-        body.rebuild();
-    }
     info!(
         "bevy_sph: scene file {} applied ({particles} particles)",
         asset.path

@@ -1,5 +1,5 @@
-//! The plugin's settings as `Reflect` resources: [`SphSettings`], [`SphGravity`] and
-//! [`SphStepping`] (pause and single step).
+//! The plugin's settings as `Reflect` resources: [`SphSettings`] and [`SphGravity`] (pause
+//! and single step are the clock's, [`crate::clock`]).
 
 use bevy::prelude::*;
 use sph::guards::{DEFAULT_MAX_SEPARATION_SPEED, StepGuards};
@@ -8,17 +8,9 @@ use sph::settings::{
     Aabb, SettingsError, SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel,
 };
 
-/// Which pressure solver runs.
-#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum SphSolver {
-    /// The report's solver (Müller, Charypar & Gross 2003): cheap, compressible.
-    Muller2003,
-    /// Weakly compressible SPH with the Tait equation.
-    Wcsph,
-    /// Divergence-free SPH: incompressible to a tolerance.
-    #[default]
-    Dfsph,
-}
+/// Which pressure solver runs: the core's [`SolverKind`] (reflectable through the core's
+/// `bevy_reflect` feature).
+pub use sph::settings::SolverKind;
 
 /// Which smoothing kernel is used.
 #[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -102,7 +94,7 @@ impl Default for SphTimeStep {
 #[reflect(Resource)]
 pub struct SphSettings {
     /// Pressure solver.
-    pub solver: SphSolver,
+    pub solver: SolverKind,
     /// Smoothing kernel.
     pub kernel: SphKernel,
     /// Particle radius r (m); spacing 2r. Applies on reset.
@@ -163,15 +155,15 @@ impl SphSettings {
     /// The core settings these stand for, with gravity `gravity`.
     pub fn to_core(&self, gravity: Vec3) -> SimulationSettings {
         let solver = match self.solver {
-            SphSolver::Muller2003 => SolverSettings::Muller2003 {
+            SolverKind::Muller2003 => SolverSettings::Muller2003 {
                 gas_constant: self.gas_constant,
                 negative_pressure: self.negative_pressure,
             },
-            SphSolver::Wcsph => SolverSettings::Wcsph {
+            SolverKind::Wcsph => SolverSettings::Wcsph {
                 stiffness: self.stiffness,
                 exponent: self.exponent,
             },
-            SphSolver::Dfsph => SolverSettings::Dfsph {
+            SolverKind::Dfsph => SolverSettings::Dfsph {
                 max_density_error_pct: self.max_density_error_pct,
                 min_iterations: self.min_iterations,
                 max_iterations: self.max_iterations,
@@ -221,7 +213,7 @@ impl SphSettings {
         // every solver's fields start at the core's defaults; the solver in force then
         // overwrites its own (and sets the choice)
         let mut out = Self {
-            solver: SphSolver::Dfsph,
+            solver: SolverKind::Dfsph,
             kernel: match s.kernel {
                 KernelKind::CubicSpline => SphKernel::CubicSpline,
                 KernelKind::WendlandC2 => SphKernel::WendlandC2,
@@ -284,7 +276,7 @@ impl SphSettings {
                 gas_constant,
                 negative_pressure,
             } => {
-                self.solver = SphSolver::Muller2003;
+                self.solver = SolverKind::Muller2003;
                 self.gas_constant = gas_constant;
                 self.negative_pressure = negative_pressure;
             }
@@ -292,7 +284,7 @@ impl SphSettings {
                 stiffness,
                 exponent,
             } => {
-                self.solver = SphSolver::Wcsph;
+                self.solver = SolverKind::Wcsph;
                 self.stiffness = stiffness;
                 self.exponent = exponent;
             }
@@ -305,7 +297,7 @@ impl SphSettings {
                 max_divergence_iterations,
                 warm_start,
             } => {
-                self.solver = SphSolver::Dfsph;
+                self.solver = SolverKind::Dfsph;
                 self.max_density_error_pct = max_density_error_pct;
                 self.min_iterations = min_iterations;
                 self.max_iterations = max_iterations;
@@ -354,42 +346,6 @@ impl Default for SphGravity {
     }
 }
 
-/// Pause and single-step control of the simulation clock.
-#[derive(Resource, Reflect, Debug, Clone, Default, PartialEq)]
-#[reflect(Resource)]
-pub struct SphStepping {
-    /// True while the simulation is paused.
-    pub paused: bool,
-    /// Fixed steps still to take while paused (single stepping).
-    pub pending_steps: u32,
-    /// Fixed steps taken so far.
-    pub steps_taken: u64,
-}
-
-impl SphStepping {
-    /// Pauses or resumes.
-    pub fn toggle(&mut self) {
-        self.paused = !self.paused;
-    }
-
-    /// While paused, take exactly one more fixed step.
-    pub fn step_once(&mut self) {
-        self.pending_steps += 1;
-    }
-
-    /// Whether the next fixed step runs (and consumes a pending single step).
-    pub fn take_step(&mut self) -> bool {
-        if !self.paused {
-            return true;
-        }
-        if self.pending_steps > 0 {
-            self.pending_steps -= 1;
-            return true;
-        }
-        false
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -410,7 +366,7 @@ mod tests {
         }
         // the fields of the solvers not in force hold the core's defaults
         let s = SphSettings::default();
-        assert_eq!(s.solver, SphSolver::Dfsph);
+        assert_eq!(s.solver, SolverKind::Dfsph);
         assert_eq!(
             (s.gas_constant, s.stiffness, s.exponent),
             (1000.0, 50_000.0, 7.0)

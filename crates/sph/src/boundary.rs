@@ -56,8 +56,34 @@ impl Pose {
 }
 
 /// Handle of a boundary set in a [`Boundaries`] collection.
+///
+/// Generational and owned: a handle names its collection (each [`Boundaries`], and so each
+/// [`FluidWorld`](crate::world::FluidWorld), has its own identity), its slot and the slot's
+/// generation. A handle whose set was removed, or that belongs to another collection (a world
+/// that was replaced, say by loading a scene), finds nothing: [`Boundaries::get`] returns
+/// `None` and [`Boundaries::remove`] removes nothing, even where a new set took its slot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct BoundaryId(pub u32);
+pub struct BoundaryId {
+    owner: u32,
+    slot: u32,
+    generation: u32,
+}
+
+impl BoundaryId {
+    /// The slot the set occupies in its collection (reused after a removal, under a new
+    /// generation).
+    pub fn slot(self) -> u32 {
+        self.slot
+    }
+
+    /// How many sets held this slot before this one.
+    pub fn generation(self) -> u32 {
+        self.generation
+    }
+}
+
+/// Identities of [`Boundaries`] collections: each new collection takes the next one.
+static NEXT_OWNER: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(1);
 
 /// One rigid set of boundary particles.
 #[derive(Debug, Clone)]
@@ -165,11 +191,19 @@ impl BoundarySet {
 ///   static particle far from the fluid costs no time per step at all
 ///   ([`crate::stats::StepStats::boundary_active`] counts those that are read).
 ///
+/// Its handles ([`BoundaryId`]) are generational and carry the collection's identity. A clone
+/// is another collection with the same sets: it takes a new identity, so a handle of the
+/// original finds nothing in the copy (ask the copy's [`Boundaries::iter`] for its handles).
+///
 /// [`Boundaries::set_culling`] turns the first two off (every set placed, everything re-sorted
 /// whenever anything moved, as before culling): the results are the same, bit for bit.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Boundaries {
+    /// Identity of this collection, carried by its handles.
+    owner: u32,
     sets: Vec<Option<BoundarySet>>,
+    /// Generation of each slot (bumped when its set is removed).
+    generations: Vec<u32>,
     /// World positions of the placed boundary particles: static ones, then kinematic ones,
     /// each part sorted by grid cell.
     pub position: Vec<Vec3>,
@@ -198,7 +232,9 @@ pub struct Boundaries {
 impl Default for Boundaries {
     fn default() -> Self {
         Self {
+            owner: NEXT_OWNER.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             sets: Vec::new(),
+            generations: Vec::new(),
             position: Vec::new(),
             velocity: Vec::new(),
             volume: Vec::new(),
@@ -218,40 +254,96 @@ impl Default for Boundaries {
     }
 }
 
+impl Clone for Boundaries {
+    fn clone(&self) -> Self {
+        Self {
+            owner: NEXT_OWNER.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            sets: self.sets.clone(),
+            generations: self.generations.clone(),
+            position: self.position.clone(),
+            velocity: self.velocity.clone(),
+            volume: self.volume.clone(),
+            grid: self.grid.clone(),
+            kinematic_grid: self.kinematic_grid.clone(),
+            static_len: self.static_len,
+            placed: self.placed.clone(),
+            volumes_for: self.volumes_for,
+            static_dirty: self.static_dirty,
+            kinematic_dirty: self.kinematic_dirty,
+            culling: self.culling,
+            scratch_order: Vec::new(),
+            scratch_pos: Vec::new(),
+            scratch_vol: Vec::new(),
+            scratch_placed: Vec::new(),
+        }
+    }
+}
+
 impl Boundaries {
     /// Adds a set; returns its handle.
     pub fn add(&mut self, set: BoundarySet) -> BoundaryId {
         self.volumes_for = None;
         self.static_dirty = true;
-        if let Some(slot) = self.sets.iter().position(Option::is_none) {
-            self.sets[slot] = Some(set);
-            BoundaryId(slot as u32)
-        } else {
-            self.sets.push(Some(set));
-            BoundaryId(self.sets.len() as u32 - 1)
+        let slot = match self.sets.iter().position(Option::is_none) {
+            Some(slot) => {
+                self.sets[slot] = Some(set);
+                slot
+            }
+            None => {
+                self.sets.push(Some(set));
+                self.generations.push(0);
+                self.sets.len() - 1
+            }
+        };
+        self.handle(slot)
+    }
+
+    /// The handle of the set in `slot` now.
+    fn handle(&self, slot: usize) -> BoundaryId {
+        BoundaryId {
+            owner: self.owner,
+            slot: slot as u32,
+            generation: self.generations[slot],
         }
     }
 
-    /// Removes a set; returns it if it existed.
+    /// The slot of a handle that is live in this collection.
+    fn live_slot(&self, id: BoundaryId) -> Option<usize> {
+        let slot = id.slot as usize;
+        let live = id.owner == self.owner
+            && self.generations.get(slot) == Some(&id.generation)
+            && self.sets.get(slot).is_some_and(Option::is_some);
+        live.then_some(slot)
+    }
+
+    /// True if `id` names a set of this collection that has not been removed.
+    pub fn contains(&self, id: BoundaryId) -> bool {
+        self.live_slot(id).is_some()
+    }
+
+    /// Removes a set; returns it if it existed (a stale handle, or one of another collection,
+    /// removes nothing).
     pub fn remove(&mut self, id: BoundaryId) -> Option<BoundarySet> {
-        let out = self.sets.get_mut(id.0 as usize).and_then(Option::take);
-        if out.is_some() {
-            self.volumes_for = None;
-            self.static_dirty = true;
-        }
+        let slot = self.live_slot(id)?;
+        let out = self.sets[slot].take();
+        self.generations[slot] = self.generations[slot].wrapping_add(1);
+        self.volumes_for = None;
+        self.static_dirty = true;
         out
     }
 
     /// The set with this handle.
     pub fn get(&self, id: BoundaryId) -> Option<&BoundarySet> {
-        self.sets.get(id.0 as usize).and_then(Option::as_ref)
+        let slot = self.live_slot(id)?;
+        self.sets[slot].as_ref()
     }
 
     /// Mutable access to a set (its pose and velocity may be changed; the merged arrays are
     /// refreshed at the next step: the kinematic part, and the static part too if the set is
     /// static or its motion is changed).
     pub fn get_mut(&mut self, id: BoundaryId) -> Option<&mut BoundarySet> {
-        let set = self.sets.get_mut(id.0 as usize).and_then(Option::as_mut)?;
+        let slot = self.live_slot(id)?;
+        let set = self.sets[slot].as_mut()?;
         self.kinematic_dirty = true;
         if set.motion == BoundaryMotion::Static {
             self.static_dirty = true;
@@ -264,7 +356,7 @@ impl Boundaries {
         self.sets
             .iter()
             .enumerate()
-            .filter_map(|(i, s)| s.as_ref().map(|s| (BoundaryId(i as u32), s)))
+            .filter_map(|(i, s)| s.as_ref().map(|s| (self.handle(i), s)))
     }
 
     /// Number of boundary particles over all sets (placed or not).
@@ -549,6 +641,34 @@ mod tests {
             .collect();
         let vd = akinci_volumes(&k, &dense)[30 * 60 + 30];
         assert!((vd * 4.0 / centre - 1.0).abs() < 0.05, "{vd} vs {centre}");
+    }
+
+    #[test]
+    fn stale_and_foreign_handles_find_nothing() {
+        let set =
+            |name| BoundarySet::new(name, BoundaryMotion::Static, vec![Vec3::X], Pose::default());
+        let mut a = Boundaries::default();
+        let first = a.add(set("first"));
+        assert!(a.contains(first));
+        assert_eq!(a.remove(first).map(|s| s.name), Some("first".to_string()));
+        // the slot is reused under a new generation: the old handle stays dead
+        let second = a.add(set("second"));
+        assert_eq!(second.slot(), first.slot());
+        assert_ne!(second, first);
+        assert!(!a.contains(first) && a.get(first).is_none() && a.get_mut(first).is_none());
+        assert!(a.remove(first).is_none(), "a stale handle removes nothing");
+        assert_eq!(a.get(second).map(|s| s.name.as_str()), Some("second"));
+        // another collection (a replaced world) with a set in the same slot
+        let mut b = Boundaries::default();
+        let other = b.add(set("other"));
+        assert_eq!(other.slot(), second.slot());
+        assert!(!b.contains(second) && b.remove(second).is_none());
+        assert_eq!(b.iter().count(), 1, "the foreign handle removed nothing");
+        assert!(!a.contains(other));
+        assert_eq!(a.iter().map(|(id, _)| id).collect::<Vec<_>>(), vec![second]);
+        // a copy is another world: the original's handles find nothing in it
+        let copy = a.clone();
+        assert!(!copy.contains(second) && copy.iter().count() == 1);
     }
 
     #[test]

@@ -57,7 +57,7 @@ pub mod prelude {
     pub use crate::kernel::KernelKind;
     pub use crate::scene::{Scene, SceneError};
     pub use crate::settings::{
-        Aabb, SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel,
+        Aabb, SimulationSettings, SolverKind, SolverSettings, TimeStepMode, ViscosityModel,
     };
     pub use crate::stats::{FrameStats, StepStats};
     pub use crate::world::FluidWorld;

@@ -1,9 +1,17 @@
 //! Measured solver presets: a solver, a step control and what they cost and how accurate they
-//! were on the accuracy bench (`sph bench accuracy`, see `docs/accuracy.md`), as written to
-//! `docs/accuracy_presets.json`. An app offers them as *game*, *balanced* and *accurate*.
+//! were on the accuracy bench (`sph bench accuracy`, see `docs/accuracy.md`). The bench writes
+//! them to `crates/sph/data/accuracy_presets.json`, which ships in the core as
+//! [`MEASURED_JSON`] (a [`PresetsFile`] in JSON). An app offers them as *game*, *balanced* and
+//! *accurate*.
 
 use crate::settings::{SolverSettings, TimeStepMode};
 use serde::{Deserialize, Serialize};
+
+/// The presets the accuracy bench measured, as it wrote them (JSON, [`PresetsFile`]).
+pub const MEASURED_JSON: &str = include_str!("../data/accuracy_presets.json");
+
+/// Where the accuracy bench writes the presets the core ships, relative to the workspace.
+pub const MEASURED_PATH: &str = "crates/sph/data/accuracy_presets.json";
 
 /// A solver configuration for an app, with what it measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

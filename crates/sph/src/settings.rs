@@ -22,6 +22,16 @@ impl fmt::Display for SettingsError {
 
 impl std::error::Error for SettingsError {}
 
+impl SettingsError {
+    /// An error about `field` (a dotted path as the user wrote it), saying what is wrong.
+    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
 pub(crate) fn check(ok: bool, field: &str, reason: impl Into<String>) -> Result<(), SettingsError> {
     if ok {
         Ok(())
@@ -43,6 +53,87 @@ pub(crate) fn positive(value: f32, field: &str) -> Result<(), SettingsError> {
 
 fn yes() -> bool {
     true
+}
+
+/// Which pressure solver: the one name of the solver families across the workspace (the
+/// plugin's settings, the CLI, the suites, the benches and the app all use it).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default, Serialize, Deserialize,
+)]
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
+pub enum SolverKind {
+    /// Müller, Charypar & Gross 2003, the report's solver: cheap, compressible.
+    Muller2003,
+    /// Weakly compressible SPH with the Tait equation (Becker & Teschner 2007).
+    Wcsph,
+    /// Divergence-free SPH (Bender & Koschier 2015): incompressible to a tolerance.
+    #[default]
+    Dfsph,
+}
+
+impl SolverKind {
+    /// All three, from the report's to the most accurate.
+    pub const ALL: [SolverKind; 3] = [SolverKind::Muller2003, SolverKind::Wcsph, SolverKind::Dfsph];
+
+    /// Short name, as in scene files and JSON output: "Muller2003", "WCSPH" or "DFSPH".
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverKind::Muller2003 => "Muller2003",
+            SolverKind::Wcsph => "WCSPH",
+            SolverKind::Dfsph => "DFSPH",
+        }
+    }
+
+    /// Name for people: "Müller 2003", "WCSPH" or "DFSPH".
+    pub fn display_name(self) -> &'static str {
+        match self {
+            SolverKind::Muller2003 => "Müller 2003",
+            SolverKind::Wcsph => "WCSPH",
+            SolverKind::Dfsph => "DFSPH",
+        }
+    }
+
+    /// Reads a solver name, case-insensitive: `muller2003` (also `muller`, `müller2003`,
+    /// `mueller2003`), `wcsph` or `dfsph`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name.trim().to_lowercase().as_str() {
+            "muller" | "muller2003" | "müller2003" | "müller" | "mueller2003" | "mueller" => {
+                Some(SolverKind::Muller2003)
+            }
+            "wcsph" => Some(SolverKind::Wcsph),
+            "dfsph" => Some(SolverKind::Dfsph),
+            _ => None,
+        }
+    }
+
+    /// The solver's default parameters ([`SolverSettings::MULLER_DEFAULT`],
+    /// [`SolverSettings::WCSPH_DEFAULT`], [`SolverSettings::DFSPH_DEFAULT`]).
+    pub fn default_settings(self) -> SolverSettings {
+        match self {
+            SolverKind::Muller2003 => SolverSettings::MULLER_DEFAULT,
+            SolverKind::Wcsph => SolverSettings::WCSPH_DEFAULT,
+            SolverKind::Dfsph => SolverSettings::DFSPH_DEFAULT,
+        }
+    }
+}
+
+impl std::fmt::Display for SolverKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for SolverKind {
+    type Err = SettingsError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        SolverKind::parse(s).ok_or_else(|| {
+            SettingsError::new(
+                "solver",
+                format!("unknown solver {s:?} (muller2003, wcsph or dfsph)"),
+            )
+        })
+    }
 }
 
 /// The pressure solver and its parameters.
@@ -134,13 +225,18 @@ impl SolverSettings {
         }
     }
 
-    /// Short name: "Muller2003", "WCSPH" or "DFSPH".
-    pub fn name(&self) -> &'static str {
+    /// Which solver these are the parameters of.
+    pub fn kind(&self) -> SolverKind {
         match self {
-            SolverSettings::Muller2003 { .. } => "Muller2003",
-            SolverSettings::Wcsph { .. } => "WCSPH",
-            SolverSettings::Dfsph { .. } => "DFSPH",
+            SolverSettings::Muller2003 { .. } => SolverKind::Muller2003,
+            SolverSettings::Wcsph { .. } => SolverKind::Wcsph,
+            SolverSettings::Dfsph { .. } => SolverKind::Dfsph,
         }
+    }
+
+    /// Short name: "Muller2003", "WCSPH" or "DFSPH" ([`SolverKind::name`]).
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
     }
 
     /// Checks the parameters.

@@ -1,12 +1,12 @@
 //! Bad input: scene files that are malformed or hold absurd values are refused with an error
 //! that names the field, and neither the scene parser nor the mesh sampler panics on any
-//! input (property tests with proptest, a modest number of cases so that they run in seconds).
+//! input (seeded property tests, a modest number of cases so that they run in seconds).
 
-use proptest::prelude::*;
 use sph::boundary::{BoundaryMotion, Pose};
 use sph::prelude::*;
 use sph::sampling::{self, MAX_SAMPLES, SamplingError};
 use sph::scene::{BoundaryShape, BoundarySpec};
+use sph_test_support::rng::{self, Rng};
 
 /// A small valid scene with one of everything that has numbers in it.
 fn base_scene() -> Scene {
@@ -260,59 +260,44 @@ fn base_ron() -> String {
     ron::to_string(&base_scene()).expect("serialises")
 }
 
-fn any_number() -> impl Strategy<Value = f32> {
-    prop_oneof![
-        Just(f32::NAN),
-        Just(f32::INFINITY),
-        Just(f32::NEG_INFINITY),
-        Just(0.0f32),
-        Just(-0.0f32),
-        Just(f32::MAX),
-        Just(f32::MIN_POSITIVE),
-        -1.0e3f32..1.0e3,
-        -1.0f32..1.0,
-    ]
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
-
-    /// Any number in any field: validation and building never panic; a refusal names a field
-    /// path that starts with the field that was changed (or, for a number that makes the scene
-    /// too large, the part it inflated).
-    #[test]
-    fn any_number_in_any_field_is_accepted_or_named(k in 0usize..27, value in any_number()) {
-        let fields = numeric_fields();
-        let (path, set) = fields[k % fields.len()];
+/// Any number in any field: validation and building never panic; a refusal names a field
+/// path that starts with the field that was changed (or, for a number that makes the scene
+/// too large, the part it inflated).
+#[test]
+fn any_number_in_any_field_is_accepted_or_named() {
+    let fields = numeric_fields();
+    rng::cases(0x5eed_0001, 256, |rng| {
+        let (path, set) = fields[rng.range_usize(0..fields.len())];
+        let value = rng.any_number();
         let mut scene = base_scene();
         set(&mut scene, value);
         // keep accepted scenes cheap to build: at most 10⁵ fluid particles and a coarse
         // boundary (building is what is checked here, not big scenes)
         let r = scene.settings.particle_radius;
-        let small = scene.validate().is_err()
-            || scene.fluid_blocks[0].count(r) <= 100_000 && r >= 0.005;
+        let small =
+            scene.validate().is_err() || scene.fluid_blocks[0].count(r) <= 100_000 && r >= 0.005;
         if small && let Err(e) = check(&scene) {
             // the top-level part: `fluid_blocks[0].max` may be refused as `fluid_blocks`
             // (too many particles in all blocks together)
             let root = path.split(['.', '[']).next().unwrap_or(path);
-            prop_assert!(
+            assert!(
                 e.field.starts_with(root),
-                "{value} in {path} gave an error about {}: {e}", e.field
+                "{value} in {path} gave an error about {}: {e}",
+                e.field
             );
         }
-    }
+    });
+}
 
-    /// The RON text of a valid scene with a stretch replaced by arbitrary text: the parser
-    /// never panics, and what parses is validated without panicking.
-    #[test]
-    fn mangled_scene_text_never_panics(
-        at in 0usize..2000,
-        len in 0usize..12,
-        junk in "[-(),:\\[\\]0-9a-zA-Z_.eE+ \"]{0,16}",
-    ) {
-        let text = base_ron();
-        let start = at % text.len();
-        let end = (start + len).min(text.len());
+/// The RON text of a valid scene with a stretch replaced by arbitrary text: the parser
+/// never panics, and what parses is validated without panicking.
+#[test]
+fn mangled_scene_text_never_panics() {
+    let text = base_ron();
+    rng::cases(0x5eed_0002, 256, |rng| {
+        let start = rng.range_usize(0..text.len());
+        let end = (start + rng.range_usize(0..12)).min(text.len());
+        let junk = rng.string_from("-(),:[]0123456789azAZeE_.+ \"xyinfNaN", 16);
         if text.is_char_boundary(start) && text.is_char_boundary(end) {
             let mangled = format!("{}{}{}", &text[..start], junk, &text[end..]);
             if let Ok(scene) = ron::from_str::<Scene>(&mangled) {
@@ -320,66 +305,78 @@ proptest! {
             }
             let _ = serde_json::from_str::<Scene>(&mangled);
         }
-    }
+    });
+}
 
-    /// The mesh sampler on arbitrary triangles (degenerate, huge, tiny, non-finite) and
-    /// spacings: never panics; refuses non-finite input and absurd sizes with the right error;
-    /// otherwise returns finite points within the triangles' bounding box (grown by a
-    /// spacing), at most MAX_SAMPLES of them, covering every vertex of a non-degenerate
-    /// triangle within half a spacing.
-    #[test]
-    fn mesh_sampler_is_total(
-        tris in prop::collection::vec(
-            prop::array::uniform3(prop::array::uniform3(prop_oneof![
-                8 => -2.0f32..2.0,
-                1 => -1.0e3f32..1.0e3,
-                1 => Just(f32::NAN),
-                1 => Just(0.0f32),
-            ])),
-            0..6,
-        ),
-        spacing in prop_oneof![
-            8 => 0.01f32..0.5,
-            1 => Just(0.0f32),
-            1 => Just(-0.1f32),
-            1 => Just(f32::NAN),
-            1 => 1.0e-6f32..1.0e-4,
-        ],
-    ) {
-        let tris: Vec<[Vec3; 3]> = tris
-            .into_iter()
-            .map(|t| t.map(Vec3::from_array))
+/// A coordinate for the mesh sampler: mostly moderate, sometimes huge, NaN or zero.
+fn sampler_coordinate(rng: &mut Rng) -> f32 {
+    match rng.weighted(&[(8, 0), (1, 1), (1, 2), (1, 3)]) {
+        0 => rng.range_f32(-2.0..2.0),
+        1 => rng.range_f32(-1.0e3..1.0e3),
+        2 => f32::NAN,
+        _ => 0.0,
+    }
+}
+
+/// The mesh sampler on arbitrary triangles (degenerate, huge, tiny, non-finite) and
+/// spacings: never panics; refuses non-finite input and absurd sizes with the right error;
+/// otherwise returns finite points within the triangles' bounding box (grown by a
+/// spacing), at most MAX_SAMPLES of them, covering every vertex of a non-degenerate
+/// triangle within half a spacing.
+#[test]
+fn mesh_sampler_is_total() {
+    rng::cases(0x5eed_0003, 256, |rng| {
+        let tris: Vec<[Vec3; 3]> = (0..rng.range_usize(0..6))
+            .map(|_| {
+                [(); 3].map(|_| {
+                    Vec3::new(
+                        sampler_coordinate(rng),
+                        sampler_coordinate(rng),
+                        sampler_coordinate(rng),
+                    )
+                })
+            })
             .collect();
+        let spacing = match rng.weighted(&[(8, 0), (1, 1), (1, 2), (1, 3), (1, 4)]) {
+            0 => rng.range_f32(0.01..0.5),
+            1 => 0.0,
+            2 => -0.1,
+            3 => f32::NAN,
+            _ => rng.range_f32(1.0e-6..1.0e-4),
+        };
         match sampling::triangle_mesh(&tris, spacing) {
             Err(SamplingError::InvalidParameter { name, .. }) => {
-                prop_assert_eq!(name, "spacing");
-                prop_assert!(!(spacing.is_finite() && spacing > 0.0));
+                assert_eq!(name, "spacing");
+                assert!(!(spacing.is_finite() && spacing > 0.0));
             }
             Err(SamplingError::NonFiniteTriangle { index }) => {
-                prop_assert!(!tris[index].iter().all(|v| v.is_finite()));
+                assert!(!tris[index].iter().all(|v| v.is_finite()));
             }
             Err(SamplingError::TooManyPoints { estimated, limit }) => {
-                prop_assert!(estimated > limit);
+                assert!(estimated > limit);
             }
             Ok(points) => {
-                prop_assert!(tris.iter().all(|t| t.iter().all(|v| v.is_finite())));
-                prop_assert!(points.len() as u64 <= MAX_SAMPLES);
+                assert!(tris.iter().all(|t| t.iter().all(|v| v.is_finite())));
+                assert!(points.len() as u64 <= MAX_SAMPLES);
                 let lo = tris.iter().flatten().fold(Vec3::INFINITY, |a, v| a.min(*v));
-                let hi = tris.iter().flatten().fold(Vec3::NEG_INFINITY, |a, v| a.max(*v));
+                let hi = tris
+                    .iter()
+                    .flatten()
+                    .fold(Vec3::NEG_INFINITY, |a, v| a.max(*v));
                 for p in &points {
-                    prop_assert!(p.is_finite());
-                    prop_assert!(p.cmpge(lo - spacing).all() && p.cmple(hi + spacing).all());
+                    assert!(p.is_finite());
+                    assert!(p.cmpge(lo - spacing).all() && p.cmple(hi + spacing).all());
                 }
                 for t in &tris {
                     let area = (t[1] - t[0]).cross(t[2] - t[0]).length();
                     if area > 1.0e-6 * spacing * spacing {
                         for v in t {
                             let near = points.iter().any(|p| p.distance(*v) <= 0.5 * spacing);
-                            prop_assert!(near, "vertex {} has no sample", v);
+                            assert!(near, "vertex {v} has no sample");
                         }
                     }
                 }
             }
         }
-    }
+    });
 }

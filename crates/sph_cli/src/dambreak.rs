@@ -63,8 +63,10 @@ impl DamBreakSpec {
 
     /// Settings for `method` ("DFSPH", "WCSPH" or "MULLER2003").
     pub fn settings(&self, method: &str) -> Result<SimulationSettings, String> {
-        let solver = match method.to_ascii_uppercase().as_str() {
-            "DFSPH" => SolverSettings::Dfsph {
+        let kind = SolverKind::parse(method)
+            .ok_or_else(|| format!("unknown method `{method}` (DFSPH, WCSPH, MULLER2003)"))?;
+        let solver = match kind {
+            SolverKind::Dfsph => SolverSettings::Dfsph {
                 max_density_error_pct: self.pressure_max_error_percent,
                 min_iterations: self.pressure_min_iterations,
                 max_iterations: self.pressure_max_iterations,
@@ -73,12 +75,11 @@ impl DamBreakSpec {
                 max_divergence_iterations: self.divergence_max_iterations,
                 warm_start: true,
             },
-            "WCSPH" => SolverSettings::Wcsph {
+            SolverKind::Wcsph => SolverSettings::Wcsph {
                 stiffness: self.wcsph_stiffness,
                 exponent: self.wcsph_exponent,
             },
-            "MULLER2003" | "MULLER" => SolverSettings::MULLER_DEFAULT,
-            m => return Err(format!("unknown method `{m}` (DFSPH, WCSPH, MULLER2003)")),
+            SolverKind::Muller2003 => SolverSettings::MULLER_DEFAULT,
         };
         let tank_min = Vec3::from(self.tank_min);
         let tank_max = Vec3::from(self.tank_max);

@@ -199,7 +199,7 @@ fn dam_break(r: f32) -> FluidWorld {
         time_step: TimeStepMode::Fixed { dt: 0.001 },
         ..Default::default()
     };
-    let mut world = crate::tank::tank_world(settings, Vec3::new(80.0, 40.0, 15.0) * d);
+    let mut world = sph_test_support::tank::tank_world(settings, Vec3::new(80.0, 40.0, 15.0) * d);
     let block = lattice(Vec3::splat(2.0 * d), [25, 25, 12], d);
     world.add_particles(block.into_iter().map(|p| (p, Vec3::ZERO)));
     world

@@ -10,4 +10,3 @@ pub mod scene_file;
 pub mod stability;
 pub mod stability_deep;
 pub mod system;
-pub mod tank;

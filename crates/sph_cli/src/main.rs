@@ -15,8 +15,10 @@
 //! and, with `--markdown`, writes it as a Markdown page (`docs/stability.md`); it fails if a
 //! case failed.
 //! `bench accuracy` sweeps solvers, time steps and resolutions on a dam break and a resting
-//! tank ([`sph_cli::accuracy`]) and writes `accuracy.md`, `accuracy.csv`, two PNG plots and
-//! `accuracy_presets.json` into `--out` (default `docs`).
+//! tank ([`sph_cli::accuracy`]) and writes `accuracy.md`, `accuracy.csv` and two PNG plots
+//! into `--out` (default `docs`) and the
+//! presets into `--presets` (default `crates/sph/data/accuracy_presets.json`, which the core
+//! ships).
 //! `bench effects` times a dam break with each opt-in effect on and off
 //! ([`sph_cli::effects_bench`]), prints a Markdown table and, with `--markdown`, writes it
 //! (`docs/effects.md`).
@@ -44,7 +46,7 @@ const USAGE: &str = "usage:
   sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S] [--progress N]
   sph stability [--markdown PATH] [--case NAME]
   sph stability --deep [--quick] [--markdown PATH]
-  sph bench accuracy [--out DIR] [--quick] [--repeats N] [--only TEXT] [--no-progress]
+  sph bench accuracy [--out DIR] [--presets PATH] [--quick] [--repeats N] [--only TEXT] [--no-progress]
   sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
   sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
   sph bench boundary --rest [SECONDS]
@@ -263,10 +265,11 @@ fn cmd_stability(args: &Args) -> Result<(), String> {
 fn cmd_bench(args: &Args) -> Result<(), String> {
     match args.positional.first().map(String::as_str) {
         Some("accuracy") => {
-            args.check_known(&["out", "quick", "repeats", "no-progress", "only"])?;
+            args.check_known(&["out", "presets", "quick", "repeats", "no-progress", "only"])?;
             let opts = sph_cli::accuracy::BenchOptions {
                 quick: args.get("quick").is_some_and(|v| v != "false"),
                 out: PathBuf::from(args.get("out").unwrap_or("docs")),
+                presets: PathBuf::from(args.get("presets").unwrap_or(sph::presets::MEASURED_PATH)),
                 repeats: args.number("repeats", None)?,
                 progress: args.get("no-progress").is_none_or(|v| v == "false"),
                 only: args.get("only").map(str::to_string),

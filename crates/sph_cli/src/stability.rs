@@ -32,11 +32,11 @@
 //! each guard did is in the notes. Fluid starts at the walls' rest gap
 //! (`sph::sampling::WALL_REST_GAP`) or further, not compressed against them.
 
-use crate::tank::tank_world;
 use sph::boundary::{BoundaryId, BoundaryMotion, BoundarySet, Pose};
 use sph::emitter::lattice;
 use sph::prelude::*;
 use sph::sampling;
+use sph_test_support::tank::tank_world;
 use std::fmt::Write as _;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
@@ -55,33 +55,20 @@ pub const COMPRESSIBLE_DENSITY_BOUND_PCT: f32 = 3.0;
 /// Speed bound of every case as a multiple of its reference speed.
 pub const SPEED_BOUND_FACTOR: f32 = 2.0;
 
-/// The three pressure solvers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SolverKind {
-    /// Müller, Charypar & Gross 2003.
-    Muller2003,
-    /// Weakly compressible SPH (Becker & Teschner 2007).
-    Wcsph,
-    /// Divergence-free SPH (Bender & Koschier 2015).
-    Dfsph,
-}
+pub use sph::settings::SolverKind;
 
-impl SolverKind {
-    /// All three, in the order of the table.
-    pub const ALL: [SolverKind; 3] = [SolverKind::Muller2003, SolverKind::Wcsph, SolverKind::Dfsph];
-
-    /// Short name, as [`SolverSettings::name`].
-    pub fn name(self) -> &'static str {
-        match self {
-            SolverKind::Muller2003 => "Muller2003",
-            SolverKind::Wcsph => "WCSPH",
-            SolverKind::Dfsph => "DFSPH",
-        }
-    }
-
+/// What the suite asks of each solver: its parameters for a flow speed, and its density
+/// bound.
+pub trait SuiteSolver {
     /// The solver set up for flows up to `v_ref` (m/s): speed of sound 10 v_ref for the
     /// compressible solvers, 0.05 % / 0.1 % tolerances for DFSPH.
-    pub fn settings(self, v_ref: f32) -> SolverSettings {
+    fn settings(self, v_ref: f32) -> SolverSettings;
+    /// The density bound of this solver (per cent).
+    fn density_bound_pct(self) -> f32;
+}
+
+impl SuiteSolver for SolverKind {
+    fn settings(self, v_ref: f32) -> SolverSettings {
         let c = 10.0 * v_ref;
         match self {
             SolverKind::Muller2003 => SolverSettings::Muller2003 {
@@ -96,8 +83,7 @@ impl SolverKind {
         }
     }
 
-    /// The density bound of this solver (per cent).
-    pub fn density_bound_pct(self) -> f32 {
+    fn density_bound_pct(self) -> f32 {
         match self {
             SolverKind::Dfsph => DFSPH_DENSITY_BOUND_PCT,
             _ => COMPRESSIBLE_DENSITY_BOUND_PCT,

@@ -2,8 +2,8 @@
 
 use sph::settings::{SolverSettings, TimeStepMode};
 use sph_cli::accuracy::{
-    BenchOptions, CSV_COLUMNS, CSV_FILE, ERROR_PLOT, Family, PRESETS_FILE, PresetsFile,
-    REPORT_FILE, SCALING_PLOT, bench, quick_sweep,
+    BenchOptions, CSV_COLUMNS, CSV_FILE, ERROR_PLOT, PresetsFile, REPORT_FILE, SCALING_PLOT,
+    SolverKind, bench, quick_sweep,
 };
 
 /// Width and height of a PNG from its IHDR chunk, if the signature is right.
@@ -23,6 +23,7 @@ fn quick_accuracy_sweep_writes_sane_outputs() {
     let records = bench(&BenchOptions {
         quick: true,
         out: out.clone(),
+        presets: out.join("accuracy_presets.json"),
         repeats: None,
         progress: false,
         only: None,
@@ -58,7 +59,7 @@ fn quick_accuracy_sweep_writes_sane_outputs() {
     let dfsph_cfl: Vec<_> = records
         .iter()
         .filter(|r| {
-            r.point.family() == Family::Dfsph
+            r.point.family() == SolverKind::Dfsph
                 && matches!(r.point.time_step, TimeStepMode::Cfl { .. })
                 && r.point.particle_radius == quick_sweep().reference_radius
         })
@@ -121,7 +122,8 @@ fn quick_accuracy_sweep_writes_sane_outputs() {
         assert!(md.contains(part), "report lacks {part}");
     }
     let presets: PresetsFile =
-        serde_json::from_str(&std::fs::read_to_string(out.join(PRESETS_FILE)).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("accuracy_presets.json")).unwrap())
+            .unwrap();
     let names: Vec<&str> = presets.presets.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(names, ["game", "balanced", "accurate"]);
     let (game, accurate) = (&presets.presets[0], &presets.presets[2]);

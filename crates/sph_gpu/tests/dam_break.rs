@@ -1,57 +1,15 @@
 //! The dam break of `tests/tests/dam_break.rs` at half its resolution (840 particles): the
 //! column settles behind a gate on the GPU, then the settled state runs on the GPU and on the
 //! CPU. The GPU's surge front follows the experiments of Koshizuka & Oka 1996 and Martin &
-//! Moyce 1952 (`tests/data/dam_break_front.csv`, a copy of the workspace's) within the CPU
+//! Moyce 1952 (`sph_test_support::reference`) within the CPU
 //! test's ±15 % band for T = t·sqrt(2g/L) in [0.5, 2.5], and the CPU's front within 10 %.
 
 mod common;
 use common::*;
-use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::prelude::*;
 use sph_gpu::GpuWorld;
-
-type Curve = Vec<(f64, f64)>;
-
-/// Koshizuka & Oka, Martin & Moyce: (T, Z) each.
-fn reference() -> (Curve, Curve) {
-    let text = include_str!("data/dam_break_front.csv");
-    let (mut ko, mut mm) = (Vec::new(), Vec::new());
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("series"))
-    {
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        let (Some(Ok(t)), Some(Ok(z))) = (f.get(1).map(|s| s.parse()), f.get(2).map(|s| s.parse()))
-        else {
-            continue;
-        };
-        if f[0].starts_with("koshizuka") {
-            ko.push((t, z));
-        } else {
-            mm.push((t, z));
-        }
-    }
-    (ko, mm)
-}
-
-fn interpolate(curve: &[(f64, f64)], t: f64) -> Option<f64> {
-    curve.windows(2).find_map(|w| {
-        let ((t0, z0), (t1, z1)) = (w[0], w[1]);
-        (t >= t0 && t <= t1 && t1 > t0).then(|| z0 + (z1 - z0) * (t - t0) / (t1 - t0))
-    })
-}
-
-/// A plane of boundary particles at x across the tank (as `sph_cli::accuracy::scenes::gate`).
-fn gate(x: f32, height: f32, depth: f32, z_steps: u32, spacing: f32) -> BoundarySet {
-    let rows = (height / spacing).ceil() as u32;
-    let points = (0..=rows)
-        .flat_map(|j| {
-            (0..=z_steps)
-                .map(move |k| Vec3::new(x, j as f32 * spacing, depth * k as f32 / z_steps as f32))
-        })
-        .collect();
-    BoundarySet::new("gate", BoundaryMotion::Static, points, Pose::default())
-}
+use sph_test_support::reference::{dam_break_front, interpolate};
+use sph_test_support::tank::gate;
 
 #[test]
 fn dam_break_front_on_the_gpu_follows_experiments_and_the_cpu() {
@@ -120,7 +78,7 @@ fn dam_break_front_on_the_gpu_follows_experiments_and_the_cpu() {
         iterations as f64 / steps as f64
     );
     assert_eq!(gpu.len(), n0, "no particle lost on the GPU");
-    let (ko, mm) = reference();
+    let (ko, mm) = dam_break_front();
     for t in [0.5, 1.0, 1.5, 2.0, 2.5] {
         let z = interpolate(&g_curve, t).expect("simulated far enough");
         let zc = interpolate(&c_curve, t).expect("simulated far enough");

@@ -1,35 +1,32 @@
-//! [`SphRenderPlugin`]: every fluid particle in **one instanced draw**.
+//! [`SphRenderPlugin`]: the fluid drawn into the cameras that ask for it.
 //!
-//! One entity holds a small sphere mesh; a per-instance vertex buffer (position, radius,
-//! colour) is refilled from [`FluidParticles`] every frame and drawn with a custom pipeline
-//! specialised from Bevy's mesh pipeline. The buffers are reused: once the particle count has
-//! settled, a frame allocates nothing and only uploads the instance data.
+//! A camera draws the fluid only when it carries a [`FluidRender`] component, which chooses
+//! the mode:
+//! - [`FluidRenderMode::Particles`]: every particle as a lit sphere impostor, coloured by
+//!   speed, density or pressure ([`SphRenderSettings`]), for debugging;
+//! - [`FluidRenderMode::Surface`]: a screen-space fluid surface (van der Laan, Green & Sainz
+//!   2009) smoothed with a narrow-range filter (Truong & Yuksel 2018), shaded with Beer–Lambert
+//!   absorption, Fresnel reflection and refraction ([`FluidSurface`]).
+//!
+//! A camera without [`FluidRender`] draws no fluid and is not touched in any way: the plugin
+//! adds no component to it, and no pass of the plugin runs for it.
+//!
+//! Both modes run as one system in Bevy's `Core3d` schedule, after the opaque pass and before
+//! the transparent pass, so the cup and the teapot occlude the water and transparent objects
+//! drawn later sort against the depth the water writes. Once the particle count has settled, a
+//! frame allocates no buffer and only uploads the instance data.
+
+mod surface;
 
 use crate::fluid::FluidParticles;
-use bevy::asset::{embedded_asset, load_embedded_asset};
-use bevy::camera::visibility::NoFrustumCulling;
-use bevy::core_pipeline::core_3d::{Transparent3d, TransparentSortingInfo3d};
-use bevy::ecs::system::{SystemParamItem, lifetimeless::SRes};
-use bevy::mesh::{MeshVertexBufferLayoutRef, VertexBufferLayout};
-use bevy::pbr::{
-    MeshPipeline, MeshPipelineKey, MeshPipelineSystems, RenderMeshInstances, SetMeshBindGroup,
-    SetMeshViewBindGroup, SetMeshViewBindingArrayBindGroup, ViewKeyCache,
-};
+use bevy::asset::embedded_asset;
 use bevy::prelude::*;
 use bevy::render::{
-    Extract, ExtractSchedule, Render, RenderApp, RenderStartup, RenderSystems,
+    Extract, ExtractSchedule, RenderApp,
     extract_component::{ExtractComponent, ExtractComponentPlugin},
-    mesh::{RenderMesh, RenderMeshBufferInfo, allocator::MeshAllocator},
-    render_asset::RenderAssets,
-    render_phase::{
-        AddRenderCommand, DrawFunctions, PhaseItem, PhaseItemExtraIndex, RenderCommand,
-        RenderCommandResult, SetItemPipeline, TrackedRenderPass, ViewSortedRenderPhases,
-    },
-    render_resource::*,
+    render_resource::{Buffer, BufferDescriptor, BufferUsages},
     renderer::{RenderDevice, RenderQueue},
     sync_component::SyncComponent,
-    sync_world::MainEntity,
-    view::{ExtractedView, NoIndirectDrawing},
 };
 use bytemuck::{Pod, Zeroable};
 
@@ -45,15 +42,16 @@ pub enum ParticleColorMode {
     Pressure,
 }
 
-/// How the particles are drawn.
+/// What is drawn for every camera with a [`FluidRender`]: whether the fluid is drawn at all,
+/// and the colouring of [`FluidRenderMode::Particles`].
 #[derive(Resource, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Resource)]
 pub struct SphRenderSettings {
-    /// Draw the particles at all.
+    /// Draw the fluid at all (in either mode).
     pub visible: bool,
-    /// What the colour shows.
+    /// What the particle colour shows (particles mode).
     pub color_mode: ParticleColorMode,
-    /// Drawn radius as a multiple of the particle radius.
+    /// Drawn radius as a multiple of the particle radius (particles mode).
     pub radius_scale: f32,
     /// Speed (m/s) at the top of the colour ramp.
     pub speed_range: f32,
@@ -76,27 +74,160 @@ impl Default for SphRenderSettings {
     }
 }
 
-/// Draws every particle of [`FluidParticles`] in one instanced draw call.
-#[derive(Default)]
-pub struct SphRenderPlugin;
+/// How a camera draws the fluid. Put it on a `Camera3d` (as Bevy's post-process settings are
+/// put on cameras): a camera without it draws no fluid and renders exactly as without the
+/// plugin.
+///
+/// ```
+/// # use bevy::prelude::*;
+/// # use bevy_sph::render::{FluidRender, FluidRenderMode};
+/// # fn spawn(mut commands: Commands) {
+/// commands.spawn((Camera3d::default(), FluidRender::default()));
+/// commands.spawn((Camera3d::default(), FluidRender::particles()));
+/// # }
+/// ```
+///
+/// The surface mode reads the camera's depth texture, so the plugin adds
+/// `TEXTURE_BINDING` to the render-world copy of that camera's depth usages (the main-world
+/// `Camera3d` is left as it is). It supports perspective and orthographic projections, MSAA
+/// on or off, HDR or not: the water is written in the linear colour of the main pass, before
+/// tonemapping and the other post-processing.
+#[derive(Component, Reflect, Debug, Clone, PartialEq, Default)]
+#[reflect(Component, Default, Debug, Clone, PartialEq)]
+pub struct FluidRender {
+    /// Particles or surface.
+    pub mode: FluidRenderMode,
+    /// The surface's settings (kept while the mode is particles, so that switching back
+    /// restores them).
+    pub surface: FluidSurface,
+}
 
-/// Marks the entity that carries the particle mesh.
-#[derive(Component, Clone, Copy, Default)]
-pub struct SphParticleMesh;
+impl FluidRender {
+    /// The surface, with the default [`FluidSurface`].
+    pub fn surface() -> Self {
+        Self::default()
+    }
 
-impl SyncComponent for SphParticleMesh {
+    /// The particles (debug colouring from [`SphRenderSettings`]).
+    pub fn particles() -> Self {
+        Self {
+            mode: FluidRenderMode::Particles,
+            ..default()
+        }
+    }
+}
+
+/// How a [`FluidRender`] camera draws the fluid.
+#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FluidRenderMode {
+    /// Every particle as a lit sphere, coloured as [`SphRenderSettings`] says.
+    Particles,
+    /// A continuous, smoothed, transparent water surface.
+    #[default]
+    Surface,
+}
+
+impl FluidRenderMode {
+    /// The other mode.
+    pub fn toggled(self) -> Self {
+        match self {
+            Self::Particles => Self::Surface,
+            Self::Surface => Self::Particles,
+        }
+    }
+
+    /// The mode's name, as the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Particles => "particles",
+            Self::Surface => "surface",
+        }
+    }
+
+    /// Parses `surface` or `particles` (case-insensitive).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "surface" => Some(Self::Surface),
+            "particles" | "particle" => Some(Self::Particles),
+            _ => None,
+        }
+    }
+}
+
+/// The settings of the screen-space surface ([`FluidRenderMode::Surface`]).
+#[derive(Reflect, Debug, Clone, PartialEq)]
+#[reflect(Default, Debug, Clone, PartialEq)]
+pub struct FluidSurface {
+    /// Radius of the sphere splatted per particle, in particle radii.
+    pub radius_scale: f32,
+    /// World-space radius of the depth smoothing filter, in particle radii (projected to
+    /// pixels at each pixel's depth, at most [`FluidSurface::MAX_FILTER_PIXELS`] pixels).
+    pub smoothing_radius: f32,
+    /// Separable (horizontal + vertical) smoothing passes; 0 leaves the spheres' depth as
+    /// it is.
+    pub smoothing_iterations: u32,
+    /// Half-width of the narrow depth range of the filter, in particle radii: neighbours
+    /// farther behind than this are ignored, nearer ones are clamped to it.
+    pub depth_range: f32,
+    /// The colour white light keeps after crossing `1 / thickness_scale` metres of water
+    /// (Beer–Lambert absorption).
+    pub absorption_color: Color,
+    /// Multiplies the measured thickness (metres) before absorption: the larger, the darker
+    /// a given depth of water.
+    pub thickness_scale: f32,
+    /// Screen-space shift of the refracted background per unit of normal tilt, as a
+    /// fraction of the view height.
+    pub refraction: f32,
+    /// Sky colour reflected upwards (linear, display-referred like an unlit colour).
+    pub sky_zenith: Color,
+    /// Sky colour reflected at the horizon and below.
+    pub sky_horizon: Color,
+    /// Direction towards the sun, for the specular highlight (world space).
+    pub sun_direction: Vec3,
+    /// Strength of the specular highlight (0 turns it off).
+    pub sun_intensity: f32,
+}
+
+impl FluidSurface {
+    /// The largest filter radius in pixels, whatever the depth and the settings.
+    pub const MAX_FILTER_PIXELS: u32 = 24;
+}
+
+impl Default for FluidSurface {
+    fn default() -> Self {
+        Self {
+            radius_scale: 1.3,
+            smoothing_radius: 3.0,
+            smoothing_iterations: 3,
+            depth_range: 2.5,
+            absorption_color: Color::srgb(0.35, 0.68, 0.85),
+            thickness_scale: 20.0,
+            refraction: 0.015,
+            sky_zenith: Color::srgb(0.55, 0.7, 0.9),
+            sky_horizon: Color::srgb(0.9, 0.93, 0.96),
+            sun_direction: Vec3::new(0.4, 1.0, 0.3),
+            sun_intensity: 1.5,
+        }
+    }
+}
+
+impl SyncComponent for FluidRender {
     type Target = Self;
 }
 
-impl ExtractComponent for SphParticleMesh {
-    type QueryData = ();
-    type QueryFilter = With<SphParticleMesh>;
+impl ExtractComponent for FluidRender {
+    type QueryData = &'static FluidRender;
+    type QueryFilter = With<Camera3d>;
     type Out = Self;
 
-    fn extract_component(_: ()) -> Option<Self> {
-        Some(SphParticleMesh)
+    fn extract_component(item: &FluidRender) -> Option<Self> {
+        Some(item.clone())
     }
 }
+
+/// Draws the fluid of [`FluidParticles`] into every camera with a [`FluidRender`].
+#[derive(Default)]
+pub struct SphRenderPlugin;
 
 /// One particle as the GPU sees it.
 #[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
@@ -104,9 +235,9 @@ impl ExtractComponent for SphParticleMesh {
 pub struct ParticleInstance {
     /// World position.
     pub position: Vec3,
-    /// Drawn radius.
+    /// Particle radius (the modes scale it).
     pub radius: f32,
-    /// Linear RGBA.
+    /// Linear RGBA (particles mode).
     pub color: [f32; 4],
 }
 
@@ -114,9 +245,13 @@ pub struct ParticleInstance {
 #[derive(Resource, Default)]
 pub struct ParticleInstances(pub Vec<ParticleInstance>);
 
-/// The instances copied into the render world.
+/// The instances copied into the render world, and the particles' drawn radius scale.
 #[derive(Resource, Default)]
-struct ExtractedParticles(Vec<ParticleInstance>);
+struct ExtractedParticles {
+    instances: Vec<ParticleInstance>,
+    particle_radius: f32,
+    particle_radius_scale: f32,
+}
 
 /// The GPU instance buffer, grown when needed and rewritten every frame.
 #[derive(Resource, Default)]
@@ -129,43 +264,28 @@ struct ParticleBuffer {
 impl Plugin for SphRenderPlugin {
     fn build(&self, app: &mut App) {
         embedded_asset!(app, "particles.wgsl");
+        embedded_asset!(app, "surface_splat.wgsl");
+        embedded_asset!(app, "surface_smooth.wgsl");
+        embedded_asset!(app, "surface_composite.wgsl");
         app.register_type::<SphRenderSettings>()
+            .register_type::<FluidRender>()
             .init_resource::<SphRenderSettings>()
             .init_resource::<ParticleInstances>()
-            .add_plugins(ExtractComponentPlugin::<SphParticleMesh>::default())
-            .add_observer(mark_camera)
-            .add_systems(Startup, spawn_particle_mesh)
+            .add_plugins(ExtractComponentPlugin::<FluidRender>::default())
             .add_systems(PostUpdate, fill_instances);
         let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
             return;
         };
         render_app
-            .add_render_command::<Transparent3d, DrawParticles>()
-            .init_resource::<SpecializedMeshPipelines<ParticlePipeline>>()
             .init_resource::<ExtractedParticles>()
             .init_resource::<ParticleBuffer>()
-            .add_systems(RenderStartup, init_pipeline.after(MeshPipelineSystems))
             .add_systems(ExtractSchedule, extract_particles)
             .add_systems(
-                Render,
-                (
-                    queue_particles.in_set(RenderSystems::QueueMeshes),
-                    prepare_buffer.in_set(RenderSystems::PrepareResources),
-                ),
+                bevy::render::Render,
+                prepare_buffer.in_set(bevy::render::RenderSystems::PrepareResources),
             );
+        surface::build(render_app);
     }
-}
-
-fn spawn_particle_mesh(mut commands: Commands, mut meshes: ResMut<Assets<Mesh>>) {
-    commands.spawn((
-        Name::new("SPH particles"),
-        SphParticleMesh,
-        Mesh3d(meshes.add(Sphere::new(1.0).mesh().ico(1).expect("ico sphere"))),
-        Transform::default(),
-        Visibility::default(),
-        // the instances are not where the mesh is: never cull it
-        NoFrustumCulling,
-    ));
 }
 
 /// A blue → cyan → white ramp for t in [0, 1].
@@ -182,10 +302,12 @@ fn ramp(t: f32) -> [f32; 4] {
     [c.x, c.y, c.z, 1.0]
 }
 
-/// Rebuilds the instance list from the fluid (capacity is kept between frames).
+/// Rebuilds the instance list from the fluid (capacity is kept between frames). Nothing is
+/// built while no camera draws the fluid.
 fn fill_instances(
     fluid: Option<Res<FluidParticles>>,
     settings: Res<SphRenderSettings>,
+    cameras: Query<(&FluidRender, &Camera)>,
     mut instances: ResMut<ParticleInstances>,
 ) {
     let out = &mut instances.0;
@@ -193,38 +315,52 @@ fn fill_instances(
     let Some(fluid) = fluid else {
         return;
     };
-    if !settings.visible {
+    if !settings.visible || !cameras.iter().any(|(_, c)| c.is_active) {
         return;
     }
+    let colour = cameras
+        .iter()
+        .any(|(f, c)| c.is_active && f.mode == FluidRenderMode::Particles);
     let world = fluid.world();
-    let radius = world.settings().particle_radius * settings.radius_scale;
+    let radius = world.settings().particle_radius;
     let (pos, vel) = (world.positions(), world.velocities());
     let (rho, p) = (world.densities(), world.pressures());
     out.extend(pos.iter().enumerate().map(|(i, x)| {
-        let t = match settings.color_mode {
-            ParticleColorMode::Speed => vel[i].length() / settings.speed_range.max(1e-6),
-            ParticleColorMode::Density => {
-                0.5 + 0.5 * (rho.get(i).copied().unwrap_or(1.0) - 1.0)
-                    / settings.density_range.max(1e-6)
-            }
-            ParticleColorMode::Pressure => {
-                p.get(i).copied().unwrap_or(0.0) / settings.pressure_range.max(1e-6)
-            }
+        let color = if colour {
+            let t = match settings.color_mode {
+                ParticleColorMode::Speed => vel[i].length() / settings.speed_range.max(1e-6),
+                ParticleColorMode::Density => {
+                    0.5 + 0.5 * (rho.get(i).copied().unwrap_or(1.0) - 1.0)
+                        / settings.density_range.max(1e-6)
+                }
+                ParticleColorMode::Pressure => {
+                    p.get(i).copied().unwrap_or(0.0) / settings.pressure_range.max(1e-6)
+                }
+            };
+            ramp(t)
+        } else {
+            [0.0; 4]
         };
         ParticleInstance {
             position: *x,
             radius,
-            color: ramp(t),
+            color,
         }
     }));
 }
 
 fn extract_particles(
     instances: Extract<Res<ParticleInstances>>,
+    settings: Extract<Res<SphRenderSettings>>,
+    fluid: Extract<Option<Res<FluidParticles>>>,
     mut out: ResMut<ExtractedParticles>,
 ) {
-    out.0.clear();
-    out.0.extend_from_slice(&instances.0);
+    out.instances.clear();
+    out.instances.extend_from_slice(&instances.0);
+    out.particle_radius_scale = settings.radius_scale;
+    out.particle_radius = fluid
+        .as_ref()
+        .map_or(0.0, |f| f.world().settings().particle_radius);
 }
 
 fn prepare_buffer(
@@ -233,7 +369,7 @@ fn prepare_buffer(
     device: Res<RenderDevice>,
     queue: Res<RenderQueue>,
 ) {
-    let n = particles.0.len();
+    let n = particles.instances.len();
     buffer.len = n;
     if n == 0 {
         return;
@@ -249,198 +385,31 @@ fn prepare_buffer(
         buffer.capacity = capacity;
     }
     if let Some(b) = &buffer.buffer {
-        queue.write_buffer(b, 0, bytemuck::cast_slice(&particles.0));
+        queue.write_buffer(b, 0, bytemuck::cast_slice(&particles.instances));
     }
 }
 
-#[derive(Resource)]
-struct ParticlePipeline {
-    shader: Handle<Shader>,
-    mesh_pipeline: MeshPipeline,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-fn init_pipeline(
-    mut commands: Commands,
-    asset_server: Res<AssetServer>,
-    mesh_pipeline: Res<MeshPipeline>,
-) {
-    commands.insert_resource(ParticlePipeline {
-        shader: load_embedded_asset!(asset_server.as_ref(), "particles.wgsl"),
-        mesh_pipeline: mesh_pipeline.clone(),
-    });
-}
-
-impl SpecializedMeshPipeline for ParticlePipeline {
-    type Key = MeshPipelineKey;
-
-    fn specialize(
-        &self,
-        key: Self::Key,
-        layout: &MeshVertexBufferLayoutRef,
-    ) -> Result<RenderPipelineDescriptor, SpecializedMeshPipelineError> {
-        let mut descriptor = self.mesh_pipeline.specialize(key, layout)?;
-        descriptor.label = Some("bevy_sph particles".into());
-        descriptor.vertex.shader = self.shader.clone();
-        descriptor.vertex.buffers.push(VertexBufferLayout {
-            array_stride: size_of::<ParticleInstance>() as u64,
-            step_mode: VertexStepMode::Instance,
-            attributes: vec![
-                VertexAttribute {
-                    format: VertexFormat::Float32x4,
-                    offset: 0,
-                    // 0–2 are the mesh's position, normal and uv
-                    shader_location: 3,
-                },
-                VertexAttribute {
-                    format: VertexFormat::Float32x4,
-                    offset: VertexFormat::Float32x4.size(),
-                    shader_location: 4,
-                },
-            ],
-        });
-        if let Some(fragment) = descriptor.fragment.as_mut() {
-            fragment.shader = self.shader.clone();
-        }
-        Ok(descriptor)
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn queue_particles(
-    draw_functions: Res<DrawFunctions<Transparent3d>>,
-    pipeline: Res<ParticlePipeline>,
-    mut pipelines: ResMut<SpecializedMeshPipelines<ParticlePipeline>>,
-    pipeline_cache: Res<PipelineCache>,
-    meshes: Res<RenderAssets<RenderMesh>>,
-    render_mesh_instances: Res<RenderMeshInstances>,
-    particle_meshes: Query<(Entity, &MainEntity), With<SphParticleMesh>>,
-    mut phases: ResMut<ViewSortedRenderPhases<Transparent3d>>,
-    views: Query<&ExtractedView>,
-    view_key_cache: Res<ViewKeyCache>,
-    buffer: Res<ParticleBuffer>,
-) {
-    if buffer.len == 0 {
-        return;
-    }
-    let draw = draw_functions.read().id::<DrawParticles>();
-    for view in &views {
-        let Some(phase) = phases.get_mut(&view.retained_view_entity) else {
-            continue;
-        };
-        let Some(&view_key) = view_key_cache.get(&view.retained_view_entity) else {
-            continue;
-        };
-        for (entity, main_entity) in &particle_meshes {
-            let Some(instance) = render_mesh_instances.render_mesh_queue_data(*main_entity) else {
-                continue;
-            };
-            let Some(mesh) = meshes.get(instance.mesh_asset_id()) else {
-                continue;
-            };
-            let key = view_key
-                | MeshPipelineKey::from_primitive_topology_and_strip_index(
-                    mesh.primitive_topology(),
-                    mesh.index_format(),
-                );
-            let Ok(pipeline) = pipelines.specialize(&pipeline_cache, &pipeline, key, &mesh.layout)
-            else {
-                continue;
-            };
-            phase.add_retained(Transparent3d {
-                sorting_info: TransparentSortingInfo3d::Sorted {
-                    mesh_center: Vec3::ZERO,
-                    depth_bias: 0.0,
-                },
-                entity: (entity, *main_entity),
-                pipeline,
-                draw_function: draw,
-                distance: 0.0,
-                batch_range: 0..1,
-                extra_index: PhaseItemExtraIndex::None,
-                indexed: true,
-            });
+    #[test]
+    fn render_mode_parses_and_toggles() {
+        assert_eq!(
+            FluidRenderMode::parse("Surface"),
+            Some(FluidRenderMode::Surface)
+        );
+        assert_eq!(
+            FluidRenderMode::parse("particles"),
+            Some(FluidRenderMode::Particles)
+        );
+        assert_eq!(FluidRenderMode::parse("spheres"), None);
+        assert_eq!(
+            FluidRenderMode::Surface.toggled(),
+            FluidRenderMode::Particles
+        );
+        for m in [FluidRenderMode::Surface, FluidRenderMode::Particles] {
+            assert_eq!(FluidRenderMode::parse(m.name()), Some(m));
         }
     }
-}
-
-type DrawParticles = (
-    SetItemPipeline,
-    SetMeshViewBindGroup<0>,
-    SetMeshViewBindingArrayBindGroup<1>,
-    SetMeshBindGroup<2>,
-    DrawParticleInstances,
-);
-
-struct DrawParticleInstances;
-
-impl<P: PhaseItem> RenderCommand<P> for DrawParticleInstances {
-    type Param = (
-        SRes<RenderAssets<RenderMesh>>,
-        SRes<RenderMeshInstances>,
-        SRes<MeshAllocator>,
-        SRes<ParticleBuffer>,
-    );
-    type ViewQuery = ();
-    type ItemQuery = ();
-
-    #[inline]
-    fn render<'w>(
-        item: &P,
-        _view: (),
-        _entity: Option<()>,
-        (meshes, render_mesh_instances, mesh_allocator, particles): SystemParamItem<
-            'w,
-            '_,
-            Self::Param,
-        >,
-        pass: &mut TrackedRenderPass<'w>,
-    ) -> RenderCommandResult {
-        let mesh_allocator = mesh_allocator.into_inner();
-        let particles = particles.into_inner();
-        let Some(instance) = render_mesh_instances.render_mesh_queue_data(item.main_entity())
-        else {
-            return RenderCommandResult::Skip;
-        };
-        let Some(gpu_mesh) = meshes.into_inner().get(instance.mesh_asset_id()) else {
-            return RenderCommandResult::Skip;
-        };
-        let (Some(buffer), count) = (particles.buffer.as_ref(), particles.len as u32) else {
-            return RenderCommandResult::Skip;
-        };
-        if count == 0 {
-            return RenderCommandResult::Skip;
-        }
-        let Some(vertices) = mesh_allocator.mesh_vertex_slice(&instance.mesh_asset_id()) else {
-            return RenderCommandResult::Skip;
-        };
-        pass.set_vertex_buffer(0, vertices.buffer.slice(..));
-        pass.set_vertex_buffer(1, buffer.slice(..));
-        match &gpu_mesh.buffer_info {
-            RenderMeshBufferInfo::Indexed {
-                index_format,
-                count: index_count,
-            } => {
-                let Some(indices) = mesh_allocator.mesh_index_slice(&instance.mesh_asset_id())
-                else {
-                    return RenderCommandResult::Skip;
-                };
-                pass.set_index_buffer(indices.buffer.slice(..), *index_format);
-                pass.draw_indexed(
-                    indices.range.start..(indices.range.start + index_count),
-                    vertices.range.start as i32,
-                    0..count,
-                );
-            }
-            RenderMeshBufferInfo::NonIndexed => {
-                pass.draw(vertices.range, 0..count);
-            }
-        }
-        RenderCommandResult::Success
-    }
-}
-
-/// The particle draw is a direct (not GPU-indirect) draw, which Bevy 0.19 allows only in views
-/// marked [`NoIndirectDrawing`]: every 3D camera gets the marker when it is spawned.
-fn mark_camera(add: On<Add, Camera3d>, mut commands: Commands) {
-    commands.entity(add.entity).insert(NoIndirectDrawing);
 }

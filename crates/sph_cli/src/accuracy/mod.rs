@@ -22,42 +22,9 @@ use scenes::{DamResult, Replay, Sample, TankResult};
 use serde::{Deserialize, Serialize};
 use sph::prelude::*;
 pub use sph::presets::{Preset, PresetsFile};
+pub use sph::settings::SolverKind;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// The three pressure-solver families.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Family {
-    /// Müller, Charypar & Gross 2003.
-    Muller2003,
-    /// Weakly compressible SPH (Becker & Teschner 2007).
-    Wcsph,
-    /// Divergence-free SPH (Bender & Koschier 2015).
-    Dfsph,
-}
-
-impl Family {
-    /// All three, in the order of the report.
-    pub const ALL: [Family; 3] = [Family::Muller2003, Family::Wcsph, Family::Dfsph];
-
-    /// The family of a solver setting.
-    pub fn of(solver: &SolverSettings) -> Self {
-        match solver {
-            SolverSettings::Muller2003 { .. } => Family::Muller2003,
-            SolverSettings::Wcsph { .. } => Family::Wcsph,
-            SolverSettings::Dfsph { .. } => Family::Dfsph,
-        }
-    }
-
-    /// Display name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Family::Muller2003 => "Müller 2003",
-            Family::Wcsph => "WCSPH",
-            Family::Dfsph => "DFSPH",
-        }
-    }
-}
 
 /// Müller 2003 with gas constant `k` (m²/s²), negative pressures kept as in the paper.
 pub fn muller(k: f32) -> SolverSettings {
@@ -106,8 +73,8 @@ pub struct Point {
 
 impl Point {
     /// The solver family.
-    pub fn family(&self) -> Family {
-        Family::of(&self.solver)
+    pub fn family(&self) -> SolverKind {
+        self.solver.kind()
     }
 
     /// The solver's swept parameter, e.g. "k = 1000", "B = 50 kPa", "tol 0.1 %".
@@ -146,7 +113,7 @@ impl Point {
     pub fn label(&self) -> String {
         format!(
             "{} {}, {}, r {} mm",
-            self.family().name(),
+            self.family().display_name(),
             self.solver_parameter(),
             self.step_label(),
             round3(self.particle_radius as f64 * 1e3)
@@ -175,7 +142,7 @@ impl Point {
                 (cfl as f64 * d / c).min(viscous).min(dt_max as f64)
             }
         };
-        let iterations = if self.family() == Family::Dfsph {
+        let iterations = if self.family() == SolverKind::Dfsph {
             4.0
         } else {
             1.0
@@ -201,18 +168,18 @@ pub struct Sweep {
 
 /// The solver settings of a family, low to high accuracy; the middle one is the family's
 /// reference.
-pub fn family_settings(family: Family) -> [SolverSettings; 3] {
+pub fn family_settings(family: SolverKind) -> [SolverSettings; 3] {
     match family {
-        Family::Muller2003 => [muller(250.0), muller(1000.0), muller(4000.0)],
-        Family::Wcsph => [wcsph(12_500.0), wcsph(50_000.0), wcsph(200_000.0)],
-        Family::Dfsph => [dfsph(1.0), dfsph(0.1), dfsph(0.01)],
+        SolverKind::Muller2003 => [muller(250.0), muller(1000.0), muller(4000.0)],
+        SolverKind::Wcsph => [wcsph(12_500.0), wcsph(50_000.0), wcsph(200_000.0)],
+        SolverKind::Dfsph => [dfsph(1.0), dfsph(0.1), dfsph(0.01)],
     }
 }
 
 /// Builds a sweep from its radii (the reference one among them) and fixed steps.
 fn build(radii: &[f32], reference: f32, fixed: &[f32]) -> Vec<Point> {
     let mut points = Vec::new();
-    for family in Family::ALL {
+    for family in SolverKind::ALL {
         let settings = family_settings(family);
         for solver in settings {
             points.push(Point {
@@ -257,7 +224,7 @@ pub fn default_sweep() -> Sweep {
 /// middle setting only, one run per point.
 pub fn quick_sweep() -> Sweep {
     let r = 0.01;
-    let mut points: Vec<Point> = family_settings(Family::Dfsph)
+    let mut points: Vec<Point> = family_settings(SolverKind::Dfsph)
         .into_iter()
         .map(|solver| Point {
             solver,
@@ -265,7 +232,7 @@ pub fn quick_sweep() -> Sweep {
             particle_radius: r,
         })
         .collect();
-    for family in [Family::Muller2003, Family::Wcsph] {
+    for family in [SolverKind::Muller2003, SolverKind::Wcsph] {
         points.push(Point {
             solver: family_settings(family)[1],
             time_step: CFL,
@@ -494,7 +461,7 @@ pub fn csv(records: &[Record]) -> String {
         };
         let (d, t) = (&r.dam, &r.tank);
         let fields = [
-            p.family().name().to_string(),
+            p.family().display_name().to_string(),
             p.solver_parameter(),
             format!("{}", p.parameter_value()),
             kind.to_string(),
@@ -676,7 +643,7 @@ pub fn reference_radius(records: &[Record]) -> Option<f32> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Exponent {
     /// Solver family.
-    pub family: Family,
+    pub family: SolverKind,
     /// The solver setting it was fitted for.
     pub setting: String,
     /// Particle counts (dam break) fitted over.
@@ -708,9 +675,9 @@ pub fn log_slope(pts: &[(f64, f64)]) -> Option<f64> {
 /// The resolution series: for each family, the CFL records of one solver setting run at three
 /// or more radii whose dam breaks ran to the end (stable or not: the cost of a run that was
 /// not stopped early is a full run's), sorted by particle count.
-pub fn resolution_series(records: &[Record]) -> Vec<(Family, Vec<&Record>)> {
+pub fn resolution_series(records: &[Record]) -> Vec<(SolverKind, Vec<&Record>)> {
     let mut out = Vec::new();
-    for family in Family::ALL {
+    for family in SolverKind::ALL {
         let mut best: Vec<&Record> = Vec::new();
         for r in records.iter().filter(|r| r.point.family() == family) {
             let same: Vec<&Record> = records
@@ -761,8 +728,6 @@ pub fn exponents(records: &[Record]) -> Vec<Exponent> {
 pub const CSV_FILE: &str = "accuracy.csv";
 /// The Markdown report.
 pub const REPORT_FILE: &str = "accuracy.md";
-/// The presets.
-pub const PRESETS_FILE: &str = "accuracy_presets.json";
 /// Plot: error against cost.
 pub const ERROR_PLOT: &str = "accuracy_error_vs_cost.png";
 /// Plot: cost against particle count.
@@ -800,9 +765,14 @@ pub fn machine_description() -> String {
     )
 }
 
-/// Writes the CSV, the plots, the presets and the report into `dir`. An existing report's
-/// hand-written section (see [`report::KEEP_BEGIN`]) is kept.
-pub fn write_outputs(dir: &Path, records: &[Record], info: &RunInfo) -> Result<(), String> {
+/// Writes the CSV, the plots and the report into `dir`, the presets to `presets_path`. An
+/// existing report's hand-written section (see [`report::KEEP_BEGIN`]) is kept.
+pub fn write_outputs(
+    dir: &Path,
+    presets_path: &Path,
+    records: &[Record],
+    info: &RunInfo,
+) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let write = |name: &str, text: &str| {
         let p = dir.join(name);
@@ -818,7 +788,11 @@ pub fn write_outputs(dir: &Path, records: &[Record], info: &RunInfo) -> Result<(
         presets: presets.clone().map(|p| p.to_vec()).unwrap_or_default(),
     };
     let json = serde_json::to_string_pretty(&file).map_err(|e| e.to_string())?;
-    write(PRESETS_FILE, &(json + "\n"))?;
+    if let Some(parent) = presets_path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    }
+    std::fs::write(presets_path, json + "\n")
+        .map_err(|e| format!("{}: {e}", presets_path.display()))?;
     let old = std::fs::read_to_string(dir.join(REPORT_FILE)).ok();
     write(
         REPORT_FILE,
@@ -832,8 +806,10 @@ pub fn write_outputs(dir: &Path, records: &[Record], info: &RunInfo) -> Result<(
 pub struct BenchOptions {
     /// Run [`quick_sweep`] instead of [`default_sweep`].
     pub quick: bool,
-    /// Output folder.
+    /// Output folder of the report, the CSV and the plots.
     pub out: std::path::PathBuf,
+    /// Where the presets go (the core ships [`sph::presets::MEASURED_PATH`]).
+    pub presets: std::path::PathBuf,
     /// Runs per point (default: the sweep's).
     pub repeats: Option<usize>,
     /// Draw the progress bar on stderr.
@@ -882,7 +858,7 @@ pub fn bench(opts: &BenchOptions) -> Result<Vec<Record>, String> {
         repeats: sweep.repeats,
         reference_radius: sweep.reference_radius,
     };
-    write_outputs(&opts.out, &records, &info)?;
+    write_outputs(&opts.out, &opts.presets, &records, &info)?;
     println!(
         "{:<44} {:>6} {:>7} {:>9} {:>9} {:>9} {:>8} {:>8}",
         "point", "N", "stable", "wall s/s", "ms/step", "rho err%", "front %", "bottom %"
@@ -904,18 +880,12 @@ pub fn bench(opts: &BenchOptions) -> Result<Vec<Record>, String> {
         );
     }
     println!(
-        "{} points in {:.0} s; wrote {} in {}",
+        "{} points in {:.0} s; wrote {} in {} and the presets to {}",
         records.len(),
         wall_s,
-        [
-            CSV_FILE,
-            REPORT_FILE,
-            PRESETS_FILE,
-            ERROR_PLOT,
-            SCALING_PLOT
-        ]
-        .join(", "),
-        opts.out.display()
+        [CSV_FILE, REPORT_FILE, ERROR_PLOT, SCALING_PLOT].join(", "),
+        opts.out.display(),
+        opts.presets.display()
     );
     Ok(records)
 }

@@ -3,7 +3,8 @@
 //! font or fontconfig is needed.
 
 use super::{
-    Family, Record, exponents, log_slope, pareto_by, reference_radius, resolution_series, round3,
+    Record, SolverKind, exponents, log_slope, pareto_by, reference_radius, resolution_series,
+    round3,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -22,11 +23,11 @@ fn register() {
     });
 }
 
-fn color(f: Family) -> RGBColor {
+fn color(f: SolverKind) -> RGBColor {
     match f {
-        Family::Muller2003 => RGBColor(214, 39, 40),
-        Family::Wcsph => RGBColor(31, 119, 180),
-        Family::Dfsph => RGBColor(44, 160, 44),
+        SolverKind::Muller2003 => RGBColor(214, 39, 40),
+        SolverKind::Wcsph => RGBColor(31, 119, 180),
+        SolverKind::Dfsph => RGBColor(44, 160, 44),
     }
 }
 
@@ -84,9 +85,9 @@ fn tag(r: &Record, reference: f32) -> String {
     match p.time_step {
         TimeStepMode::Fixed { dt } => format!("dt {} ms", round3(dt as f64 * 1e3)),
         TimeStepMode::Cfl { .. } => match p.family() {
-            Family::Muller2003 => format!("k {}", p.parameter_value()),
-            Family::Wcsph => format!("B {}k", p.parameter_value() / 1e3),
-            Family::Dfsph => format!("{} %", round3(p.parameter_value())),
+            SolverKind::Muller2003 => format!("k {}", p.parameter_value()),
+            SolverKind::Wcsph => format!("B {}k", p.parameter_value() / 1e3),
+            SolverKind::Dfsph => format!("{} %", round3(p.parameter_value())),
         },
     }
 }
@@ -172,7 +173,7 @@ fn error_panel(
                 .map(|&(x, y)| Circle::new((x, y), 9, BLACK.stroke_width(1))),
         )
         .map_err(err)?;
-    for family in Family::ALL {
+    for family in SolverKind::ALL {
         let c = color(family);
         let fam: Vec<&(&Record, f64, f64)> = pts
             .iter()
@@ -196,7 +197,7 @@ fn error_panel(
                     .map(|&&(r, x, y)| Circle::new((x, y), 5, style(r))),
             )
             .map_err(err)?
-            .label(family.name())
+            .label(family.display_name())
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
         chart
             .draw_series(
@@ -315,8 +316,10 @@ pub fn cost_vs_particles(path: &Path, records: &[Record]) -> Result<(), String> 
                 .map(|f| if wall { f.wall_per_sim } else { f.ms_per_step })
                 .or_else(|| log_slope(&pts));
             let label = match (exponent, fit) {
-                (Some(e), Some(f)) => format!("{} {}: ~ N^{e:.2}", family.name(), f.setting),
-                _ => family.name().to_string(),
+                (Some(e), Some(f)) => {
+                    format!("{} {}: ~ N^{e:.2}", family.display_name(), f.setting)
+                }
+                _ => family.display_name().to_string(),
             };
             chart
                 .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))

@@ -4,8 +4,8 @@
 
 use super::scenes::{self, reference_floor};
 use super::{
-    ERROR_PLOT, Exponent, Family, PRESET_DENSITY_ERROR_PCT, PRESET_FRONT_ERROR_PCT,
-    PRESET_HYDRO_SLOPE_ERROR_PCT, PRESETS_FILE, Preset, Record, RunInfo, SCALING_PLOT, exponents,
+    ERROR_PLOT, Exponent, PRESET_DENSITY_ERROR_PCT, PRESET_FRONT_ERROR_PCT,
+    PRESET_HYDRO_SLOPE_ERROR_PCT, Preset, Record, RunInfo, SCALING_PLOT, SolverKind, exponents,
     family_settings, pareto_by, pareto_front, preset_eligible, round3,
 };
 use sph::settings::TimeStepMode;
@@ -126,7 +126,7 @@ fn exponent_table(s: &mut String, ex: &[Exponent]) {
         let _ = writeln!(
             s,
             "| {} {} | {} | a = {:.2} | b = {:.2} |",
-            e.family.name(),
+            e.family.display_name(),
             e.setting,
             counts.join(", "),
             e.wall_per_sim,
@@ -233,7 +233,7 @@ pub fn findings(records: &[Record], reference: f32) -> Vec<String> {
         }
     }
     // each family's sweep of its parameter
-    for family in Family::ALL {
+    for family in SolverKind::ALL {
         let rs: Vec<&Record> = family_settings(family)
             .iter()
             .filter_map(|s| {
@@ -263,7 +263,7 @@ pub fn findings(records: &[Record], reference: f32) -> Vec<String> {
             .collect();
         out.push(format!(
             "{} with CFL stepping at r = {} mm — {}.",
-            family.name(),
+            family.display_name(),
             round3(reference as f64 * 1e3),
             parts.join("; ")
         ));
@@ -271,7 +271,7 @@ pub fn findings(records: &[Record], reference: f32) -> Vec<String> {
     // DFSPH iteration caps
     let capped: Vec<String> = records
         .iter()
-        .filter(|r| r.point.family() == Family::Dfsph && r.dam.solver_capped > 0)
+        .filter(|r| r.point.family() == SolverKind::Dfsph && r.dam.solver_capped > 0)
         .map(|r| {
             format!(
                 "{} ({} of {} steps)",
@@ -288,7 +288,7 @@ pub fn findings(records: &[Record], reference: f32) -> Vec<String> {
         ));
     }
     // where each family broke down
-    for family in Family::ALL {
+    for family in SolverKind::ALL {
         let bad: Vec<String> = records
             .iter()
             .filter(|r| r.point.family() == family && !r.stable())
@@ -302,11 +302,11 @@ pub fn findings(records: &[Record], reference: f32) -> Vec<String> {
             continue;
         }
         out.push(if bad.is_empty() {
-            format!("{}: all {n} points stayed stable.", family.name())
+            format!("{}: all {n} points stayed stable.", family.display_name())
         } else {
             format!(
                 "{}: {} of {n} points were unstable: {}.",
-                family.name(),
+                family.display_name(),
                 bad.len(),
                 bad.join("; ")
             )
@@ -394,7 +394,7 @@ pub fn findings(records: &[Record], reference: f32) -> Vec<String> {
             .collect();
         out.push(format!(
             "{} {} front error by resolution — {}.",
-            family.name(),
+            family.display_name(),
             rs[0].point.solver_parameter(),
             parts.join(", ")
         ));
@@ -442,7 +442,7 @@ pub fn markdown(
          {settle:.1} s; the gate goes and the surge front Z = x_front / L is sampled every \
          {frame} ms against T = t √(2g/L). The **front error** is the RMS of (Z − Z_ref)/Z_ref \
          over the reference points with T in [{t0}, {t1}] of Koshizuka & Oka 1996 and Martin & \
-         Moyce 1952 (`tests/data/dam_break_front.csv`), the bias its mean (> 0: ahead of the \
+         Moyce 1952 (`crates/sph_test_support/data/dam_break_front.csv`), the bias its mean (> 0: ahead of the \
          experiments). The **cost** is the wall time of the collapse per simulated second \
          (the settling is not timed) and per step. The density error is the mean compression \
          max(ρ/ρ0 − 1, 0) of the frames (mean over the collapse) and the largest single-particle \
@@ -536,10 +536,11 @@ pub fn markdown(
          lowest density error, *balanced* the one whose cost is nearest, on a log scale, to the \
          geometric mean of the other two. The front error does not rank them well: the \
          eligible points' front errors span {lo:.1}–{hi:.1} %, while the two experiments are \
-         {floor:.1} % RMS from their mean. The presets are in `{PRESETS_FILE}` (the engine's serde form of \
+         {floor:.1} % RMS from their mean. The presets are in `{presets_path}`, which the core ships (the engine's serde form of \
          `SolverSettings` and `TimeStepMode`). The costs are for the dam break's particle count \
          on this machine; the particle radius is the app's own choice.\n",
         floor = reference_floor() * 100.0,
+        presets_path = sph::presets::MEASURED_PATH,
         lo = span.0,
         hi = span.1
     );

@@ -3,7 +3,7 @@
 //! * **Dam break**: a 2D-like water column (thin in z: four particle layers between free-slip
 //!   side walls) of width L ≈ 0.2 m and height 2L settles behind a gate; the gate goes and the
 //!   surge front Z = x_front / L is compared, over T = t √(2g/L) in [0.5, 2.5], with the
-//!   experiments of Koshizuka & Oka 1996 and Martin & Moyce 1952 (`tests/data/dam_break_front.csv`),
+//!   experiments of Koshizuka & Oka 1996 and Martin & Moyce 1952 (`crates/sph_test_support/data/dam_break_front.csv`),
 //!   as `tests/tests/dam_break.rs` does.
 //! * **Resting tank**: a slab of water 0.2 m wide and deep and twelve particle layers thick
 //!   settles in a closed tank; afterwards the pressure profile is compared with hydrostatics
@@ -13,7 +13,6 @@
 //! Both scenes scale with the particle radius at fixed width and height and a fixed number of
 //! layers in z, so the particle count grows as r⁻².
 
-use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::emitter::lattice;
 use sph::prelude::*;
 use std::time::Instant;
@@ -46,31 +45,12 @@ pub const TANK_LAYERS_Z: u32 = 12;
 /// the fluid starts at rest density instead of being pushed off the walls in the first steps.
 pub const WALL_GAP: f32 = sph::sampling::WALL_REST_GAP;
 
-/// A curve of (T, Z) points.
-pub type Curve = Vec<(f64, f64)>;
+pub use sph_test_support::reference::{Curve, interpolate};
+pub use sph_test_support::tank::{extent, gate};
 
 /// The reference surge-front series, Koshizuka & Oka 1996 and Martin & Moyce 1952.
 pub fn reference() -> (Curve, Curve) {
-    let text = include_str!("../../../../tests/data/dam_break_front.csv");
-    let (mut ko, mut mm) = (Vec::new(), Vec::new());
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("series") && !l.trim().is_empty())
-    {
-        let f: Vec<&str> = line.split(',').collect();
-        let (Some(t), Some(z)) = (f.get(1), f.get(2)) else {
-            continue;
-        };
-        let (Ok(t), Ok(z)) = (t.trim().parse(), z.trim().parse()) else {
-            continue;
-        };
-        if f[0].starts_with("koshizuka") {
-            ko.push((t, z));
-        } else {
-            mm.push((t, z));
-        }
-    }
-    (ko, mm)
+    sph_test_support::reference::dam_break_front()
 }
 
 /// The reference points with T in [`T_RANGE`], both series.
@@ -80,14 +60,6 @@ pub fn reference_points() -> Vec<(f64, f64)> {
         .chain(mm)
         .filter(|(t, _)| (T_RANGE.0..=T_RANGE.1).contains(t))
         .collect()
-}
-
-/// A curve Z(T), linearly interpolated; None outside its range.
-pub fn interpolate(curve: &[(f64, f64)], t: f64) -> Option<f64> {
-    curve.windows(2).find_map(|w| {
-        let ((t0, z0), (t1, z1)) = (w[0], w[1]);
-        (t >= t0 && t <= t1 && t1 > t0).then(|| z0 + (z1 - z0) * (t - t0) / (t1 - t0))
-    })
 }
 
 /// RMS and mean of the relative error (Z_sim − Z_ref)/Z_ref over the reference points in
@@ -272,33 +244,9 @@ pub fn settings(
 /// solvers themselves, and a setting that throws particles is to show as unstable, not be
 /// clamped.
 fn tank_world(settings: SimulationSettings, size: Vec3) -> FluidWorld {
-    let mut world = crate::tank::tank_world(settings, size);
+    let mut world = sph_test_support::tank::tank_world(settings, size);
     world.guards.max_separation_speed = f32::INFINITY;
     world
-}
-
-/// The dam's gate: a static plane of boundary particles at x = `x`, rows `spacing` apart from
-/// the floor to `height`, `z_steps` equal steps across the tank's `depth`.
-pub fn gate(x: f32, height: f32, depth: f32, z_steps: u32, spacing: f32) -> BoundarySet {
-    let rows = (height / spacing).ceil() as u32;
-    let points = (0..=rows)
-        .flat_map(|j| {
-            (0..=z_steps)
-                .map(move |k| Vec3::new(x, j as f32 * spacing, depth * k as f32 / z_steps as f32))
-        })
-        .collect();
-    BoundarySet::new("gate", BoundaryMotion::Static, points, Pose::default())
-}
-
-/// Edge of the bulk along an axis: the coordinate beyond which fewer than 0.5 % of the
-/// particles lie (splashes do not count); 0 for no particles.
-pub fn extent(world: &FluidWorld, axis: usize) -> f32 {
-    let mut xs: Vec<f32> = world.positions().iter().map(|p| p[axis]).collect();
-    if xs.is_empty() {
-        return 0.0;
-    }
-    xs.sort_by(f32::total_cmp);
-    xs[xs.len() - 1 - xs.len() / 200]
 }
 
 /// Particles outside the box [0, size] by more than `margin`, or not finite.

@@ -1,0 +1,14 @@
+//! Fixtures shared by the workspace's tests, benches and suites.
+//!
+//! Nothing here is part of a product: the plugin, the app and the core never depend on this
+//! crate. It holds what more than one harness needs, so that no test copies another's helpers:
+//!
+//! | module | what it holds |
+//! | --- | --- |
+//! | [`rng`] | a seeded random generator for property tests and random clouds |
+//! | [`tank`] | closed tanks of boundary particles, the dam's gate, the bulk's extent |
+//! | [`reference`](mod@reference) | experimental reference data (the dam-break surge front) |
+
+pub mod reference;
+pub mod rng;
+pub mod tank;
