@@ -115,13 +115,16 @@ pub fn scene_file_asset_path(path: &std::path::Path) -> String {
     format!("{SCENE_FILE_SOURCE}://{name}")
 }
 
-/// Registers the folder of a `--scene-file` as the [`SCENE_FILE_SOURCE`] asset source (before
-/// `AssetPlugin` is added).
+/// Registers the folder of a `--scene-file` (relative to the working directory) as the
+/// [`SCENE_FILE_SOURCE`] asset source (before `AssetPlugin` is added).
 pub fn register_scene_file_source(app: &mut App, path: &std::path::Path) {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
+    // a path on the command line is relative to the working directory; Bevy's file reader
+    // would resolve it from the executable's (or the manifest's) folder
+    let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
     app.register_asset_source(
         SCENE_FILE_SOURCE,
         bevy::asset::io::AssetSourceBuilder::platform_default(&dir.to_string_lossy(), None),

@@ -92,3 +92,30 @@ fn the_binary_prints_one_json_line_and_refuses_bad_input() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--seconds"));
 }
+
+#[test]
+fn a_scene_file_given_relative_to_the_working_directory_is_applied() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_teapot"))
+        .current_dir(root)
+        .args([
+            "--headless",
+            "--scene-file",
+            "assets/scenes/honey.ron",
+            "--seconds",
+            "0.05",
+        ])
+        .output()
+        .expect("teapot runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).expect("one JSON line");
+    assert_eq!(v["scene"], "assets/scenes/honey.ron");
+    // the file's own radius and fluid, not the teapot's
+    assert_eq!(v["particle_radius"], 0.01);
+    assert!(v["particles"].as_u64().is_some_and(|n| n > 1000), "{v}");
+}
