@@ -1,6 +1,7 @@
 //! The deep-water family of the stability suite (`sph_cli::stability_deep`), small version:
 //! columns and blocks 10 particles deep at rest, settling, dropped and thrown against a wall
-//! and the ceiling, at r = 2.5 mm and 25 mm with Froude-scaled CFL steps, for every solver.
+//! and the ceiling, at r = 2.5 mm and 25 mm with Froude-scaled CFL steps, for every solver
+//! (DFSPH with its default Jacobi solve and with the conjugate gradient solve).
 //! Every run must lose no particle and stay within its compression and speed bounds, and the
 //! two scales must give the same dimensionless result (final centre of mass within
 //! `CENTRE_BAND` spacings, largest speed / v_ref within `SPEED_RATIO_BAND`).
@@ -27,6 +28,11 @@ const KNOWN: &[(&str, DeepSolver, &str)] = &[
         "thrown at ceiling",
         DeepSolver::Wcsph,
         "splash at 3.2 v_ref from the impact (c = 10 v_ref)",
+    ),
+    (
+        "dropped column",
+        DeepSolver::DfsphJacobi,
+        "splash at 2.05 v_ref from the impact (bound 2 v_ref)",
     ),
 ];
 
@@ -56,7 +62,7 @@ fn describe(r: &DeepResult) -> String {
 #[test]
 fn deep_water_family_small() {
     let cases = stability_deep::quick_cases();
-    assert_eq!(cases.len(), 5 * 3 * 2);
+    assert_eq!(cases.len(), 5 * DeepSolver::ALL.len() * 2);
     let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
     let results = stability_deep::run_all(&cases, jobs, |r| eprintln!("{}", describe(r)));
     assert_eq!(results.len(), cases.len());

@@ -461,6 +461,18 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
         println!("{} {} r={r} dt={dt}: {res:?}", scene.name(), method.name());
         return Ok(());
     }
+    if let Some(tol) = get("hydro") {
+        let tol: f32 = tol
+            .parse()
+            .map_err(|_| format!("--hydro: `{tol}` is not a tolerance in per cent"))?;
+        let method = parse_method(&get("method").unwrap_or_else(|| "cg".into()))?;
+        let Method::Dfsph(m) = method else {
+            return Err("--hydro needs a DFSPH method".into());
+        };
+        let res = hydrostatic_probe(m, tol)?;
+        println!("hydrostatic tank {} at {tol}%: {res:?}", method.name());
+        return Ok(());
+    }
     if let Some(dir) = get("write-specs") {
         std::fs::create_dir_all(&dir).map_err(|e| format!("{dir}: {e}"))?;
         for (scene, r, dt) in spec_list() {
@@ -675,4 +687,158 @@ pub fn spec_list() -> Vec<(Scene, f32, f32)> {
     }
     v.push((Scene::Slam { axis: 0 }, 0.025, 0.004));
     v
+}
+
+/// What [`hydrostatic_probe`] measures on the settled tank.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct HydroResult {
+    /// Fitted pressure gradient over −ρ0 g (layers between the bottom layer and the surface),
+    /// read at the last step as `tests/tests/hydrostatic.rs` does.
+    pub slope_ratio: f64,
+    /// Fitted pressure at the bottom layer over ρ0 g h.
+    pub bottom_ratio: f64,
+    /// Mean pressure of the bottom layer itself over ρ0 g h.
+    pub raw_bottom_ratio: f64,
+    /// [`Self::slope_ratio`] averaged over the last 100 steps.
+    pub averaged_slope_ratio: f64,
+    /// [`Self::bottom_ratio`] averaged over the last 100 steps.
+    pub averaged_bottom_ratio: f64,
+    /// Mean density error over the last 100 steps (fraction).
+    pub mean_error: f64,
+    /// Density iterations per step over the last 100 steps.
+    pub iterations: f64,
+    /// Divergence iterations per step over the last 100 steps.
+    pub divergence_iterations: f64,
+    /// Largest speed at the end (m/s).
+    pub max_speed: f32,
+    /// Particles lost.
+    pub lost: usize,
+}
+
+/// The tank of `tests/tests/hydrostatic.rs` (10 × 15 × 10 particles, r = 2 cm, two spacings
+/// from the walls of a tank 13 × 30 × 13 spacings, 1200 steps of 2 ms) solved by `method` at
+/// `tolerance_pct` (0.1 % divergence): the pressure profile against hydrostatics.
+pub fn hydrostatic_probe(method: DfsphMethod, tolerance_pct: f32) -> Result<HydroResult, String> {
+    let r = 0.02f32;
+    let d = 2.0 * r;
+    let settings = SimulationSettings {
+        particle_radius: r,
+        solver: SolverSettings::Dfsph {
+            max_density_error_pct: tolerance_pct,
+            min_iterations: 2,
+            max_iterations: 200,
+            divergence_solve: true,
+            max_divergence_error_pct: 0.1,
+            max_divergence_iterations: 100,
+            warm_start: true,
+        },
+        ..Default::default()
+    };
+    let size = Vec3::new(13.0 * d, 30.0 * d, 13.0 * d);
+    let mut world = sph_test_support::tank::tank_world(settings, size);
+    let mut pts = Vec::new();
+    for i in 0..10 {
+        for j in 0..15 {
+            for k in 0..10 {
+                pts.push(Vec3::splat(2.0 * d) + Vec3::new(i as f32, j as f32, k as f32) * d);
+            }
+        }
+    }
+    world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
+    world
+        .dfsph_mut()
+        .ok_or("the hydrostatic probe needs DFSPH")?
+        .method = method;
+    let n0 = world.len();
+    let mut res = HydroResult::default();
+    for s in 0..1200 {
+        let st = world.step(0.002);
+        if s >= 1100 {
+            let (a, b, _) = pressure_profile(&world, size, d);
+            res.averaged_slope_ratio += a / 100.0;
+            res.averaged_bottom_ratio += b / 100.0;
+            res.mean_error += st.density_error_avg as f64 / 100.0;
+            res.iterations += st.pressure_iterations as f64 / 100.0;
+            res.divergence_iterations += st.divergence_iterations as f64 / 100.0;
+        }
+        res.max_speed = st.max_speed;
+    }
+    res.lost = n0 - world.len();
+    (res.slope_ratio, res.bottom_ratio, res.raw_bottom_ratio) = pressure_profile(&world, size, d);
+    Ok(res)
+}
+
+/// The hydrostatic read-out of `tests/tests/hydrostatic.rs` on a tank of inner size `size`:
+/// (fitted gradient / ρ0 g, fitted bottom pressure / ρ0 g h, bottom layer's own / ρ0 g h).
+fn pressure_profile(world: &FluidWorld, size: Vec3, d: f32) -> (f64, f64, f64) {
+    let r = 0.5 * d;
+    let pos = world.positions();
+    let top = pos.iter().map(|x| x.y).fold(f32::MIN, f32::max);
+    let bottom = pos.iter().map(|x| x.y).fold(f32::MAX, f32::min);
+    let layer: Vec<f32> = pos
+        .iter()
+        .map(|x| x.y)
+        .filter(|y| *y > top - 0.5 * d)
+        .collect();
+    let surface = layer.iter().sum::<f32>() / layer.len().max(1) as f32 + r;
+    let expected = 1000.0 * G as f64 * (surface - bottom) as f64;
+    let inner = |x: &Vec3| {
+        x.x > 3.0 * d && x.x < size.x - 3.0 * d && x.z > 3.0 * d && x.z < size.z - 3.0 * d
+    };
+    let fit = |p: &[f32]| -> (f64, f64, f64) {
+        let (mut n, mut sy, mut sp, mut syy, mut syp) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+        let (mut b, mut bn) = (0.0f64, 0.0f64);
+        for (x, &pi) in pos.iter().zip(p) {
+            if !inner(x) {
+                continue;
+            }
+            let (y, pi) = (x.y as f64, pi as f64);
+            if x.y < bottom + 0.5 * d {
+                b += pi;
+                bn += 1.0;
+            } else if x.y > bottom + 1.5 * d && x.y < surface - 2.0 * d {
+                n += 1.0;
+                sy += y;
+                sp += pi;
+                syy += y * y;
+                syp += y * pi;
+            }
+        }
+        let slope = (n * syp - sy * sp) / (n * syy - sy * sy);
+        let intercept = (sp - slope * sy) / n;
+        (
+            -slope / (1000.0 * G as f64),
+            (intercept + slope * bottom as f64) / expected,
+            b / bn.max(1.0) / expected,
+        )
+    };
+    fit(world.pressures())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The settled tank's pressure, averaged over 100 steps, is hydrostatic (gradient ρ0 g and
+    /// bottom pressure ρ0 g h within 10 %) for the Jacobi and the conjugate gradient solve at
+    /// a game's tolerance, although one step's read-out of either is off by up to a half
+    /// (measured: Jacobi 0.85 / 0.78, CG 0.51 / 0.48; `docs/deep_water.md`).
+    #[test]
+    fn time_averaged_pressure_is_hydrostatic_for_jacobi_and_cg() {
+        let jacobi = hydrostatic_probe(DfsphMethod::Jacobi, 0.05).unwrap();
+        let cg = hydrostatic_probe(DfsphMethod::ConjugateGradient, 0.05).unwrap();
+        for (name, r) in [("jacobi", jacobi), ("cg", cg)] {
+            assert_eq!(r.lost, 0, "{name}: lost particles");
+            assert!(
+                (r.averaged_slope_ratio - 1.0).abs() < 0.1,
+                "{name}: averaged gradient {:.3} of ρ0 g",
+                r.averaged_slope_ratio
+            );
+            assert!(
+                (r.averaged_bottom_ratio - 1.0).abs() < 0.1,
+                "{name}: averaged bottom pressure {:.3} of ρ0 g h",
+                r.averaged_bottom_ratio
+            );
+        }
+    }
 }

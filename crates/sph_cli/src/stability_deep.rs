@@ -76,13 +76,20 @@ pub enum DeepSolver {
     Muller2003,
     /// WCSPH, B = ρ0 c² / 7.
     Wcsph,
-    /// DFSPH (the default solve), 0.05 % / 0.1 %.
+    /// DFSPH with the conjugate gradient solve, 0.05 % / 0.1 %.
     Dfsph,
+    /// DFSPH with the default (Jacobi) solve, 0.05 % / 0.1 %.
+    DfsphJacobi,
 }
 
 impl DeepSolver {
-    /// All three.
-    pub const ALL: [DeepSolver; 3] = [DeepSolver::Muller2003, DeepSolver::Wcsph, DeepSolver::Dfsph];
+    /// Every solver and DFSPH method of the full family.
+    pub const ALL: [DeepSolver; 4] = [
+        DeepSolver::Muller2003,
+        DeepSolver::Wcsph,
+        DeepSolver::Dfsph,
+        DeepSolver::DfsphJacobi,
+    ];
 
     /// Name.
     pub fn name(self) -> &'static str {
@@ -90,6 +97,7 @@ impl DeepSolver {
             DeepSolver::Muller2003 => "Muller2003",
             DeepSolver::Wcsph => "WCSPH",
             DeepSolver::Dfsph => "DFSPH",
+            DeepSolver::DfsphJacobi => "DFSPH-Jacobi",
         }
     }
 
@@ -98,6 +106,7 @@ impl DeepSolver {
             DeepSolver::Muller2003 => Method::Muller2003,
             DeepSolver::Wcsph => Method::Wcsph,
             DeepSolver::Dfsph => Method::Dfsph(DfsphMethod::ConjugateGradient),
+            DeepSolver::DfsphJacobi => Method::Dfsph(DfsphMethod::Jacobi),
         }
     }
 
@@ -107,8 +116,8 @@ impl DeepSolver {
     pub fn density_bound_pct(self, scene: Scene) -> f32 {
         let impact = matches!(scene, Scene::Dropped | Scene::Slam { .. });
         match (self, impact) {
-            (DeepSolver::Dfsph, false) => DFSPH_BOUND_PCT,
-            (DeepSolver::Dfsph, true) => DFSPH_IMPACT_BOUND_PCT,
+            (DeepSolver::Dfsph | DeepSolver::DfsphJacobi, false) => DFSPH_BOUND_PCT,
+            (DeepSolver::Dfsph | DeepSolver::DfsphJacobi, true) => DFSPH_IMPACT_BOUND_PCT,
             (_, false) => COMPRESSIBLE_BOUND_PCT,
             (_, true) => COMPRESSIBLE_IMPACT_BOUND_PCT,
         }
@@ -210,7 +219,7 @@ impl DeepCase {
                 stiffness: spec.density0 * c * c / 7.0,
                 exponent: 7.0,
             },
-            DeepSolver::Dfsph => s.solver,
+            DeepSolver::Dfsph | DeepSolver::DfsphJacobi => s.solver,
         };
         s.time_step = TimeStepMode::Cfl {
             cfl: COURANT,
@@ -274,7 +283,7 @@ impl DeepCase {
             v_ref,
             centre: (centre - lo) / d,
             steps,
-            iterations: if self.solver == DeepSolver::Dfsph {
+            iterations: if matches!(self.solver, DeepSolver::Dfsph | DeepSolver::DfsphJacobi) {
                 iterations as f64 / steps.max(1) as f64
             } else {
                 0.0

@@ -22,9 +22,14 @@
 //!   iterations that grows with the depth in particles, where Jacobi needs its square. Its
 //!   walls push with the symmetric mirrored term ([`BOUNDARY_MIRROR`]), its divergence solve
 //!   leaves out particles below rest density, and its density solve also bounds the largest
-//!   predicted compression ([`PEAK_TOLERANCE`]). It is not the default yet: the hydrostatic
-//!   pressure it reports (κ of both solves) is off by up to 2× in `tests/tests/hydrostatic.rs`
-//!   (see `docs/deep_water.md`).
+//!   predicted compression ([`PEAK_TOLERANCE`]). It is not the default: a settled tank under
+//!   it does not come to rest (a circulation of 0.1–0.25 m/s down the tank's vertical edges,
+//!   the pressure of a particle alternating from one step to the next), so
+//!   `tests/tests/hydrostatic.rs` fails its at-rest bound and its one-step pressure read-out;
+//!   its pressure averaged over 100 steps is hydrostatic within 6 % (`docs/deep_water.md`).
+//!
+//! κ is a pressure per density (a = −Jᵀκ does not contain the step), so reusing it after a
+//! change of step needs no (dt_old/dt_new)² rescaling.
 //! * [`DfsphMethod::ProjectedJacobi`]: the same warm start, Jacobi increments ω e_i α_i / dt² of
 //!   either sign, projected so that κ stays ≥ 0.
 //! * [`DfsphMethod::Jacobi`] (the default): the original scheme of Bender & Koschier's
