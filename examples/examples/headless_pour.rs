@@ -7,7 +7,8 @@
 //! what the step cost.
 
 use sph::prelude::*;
-use sph::scene::{BoundaryShape, BoundarySpec};
+use sph::scene::BoundarySpec;
+use sph::shape::Shape;
 
 fn main() {
     let cup_radius = 0.08;
@@ -20,8 +21,7 @@ fn main() {
         },
         boundaries: vec![BoundarySpec {
             name: "cup".into(),
-            shape: BoundaryShape::Cup {
-                base: Vec3::ZERO,
+            shape: Shape::Cup {
                 inner_radius: cup_radius,
                 inner_height: 0.12,
                 wall_thickness: 0.016,

@@ -151,7 +151,7 @@ fn explicit_effects_bound_the_step_and_the_implicit_one_does_not() {
             max_iterations: 100,
         })
         .unwrap_err();
-    assert_eq!(e.field, "effects[2]");
+    assert_eq!(e.path, "effects[2]");
     assert_eq!(w.effects().len(), 2);
     w.remove_effect(EffectKind::Viscosity);
     w.remove_effect(EffectKind::BoundaryFriction);

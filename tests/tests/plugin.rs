@@ -234,7 +234,7 @@ fn invalid_settings_are_refused_and_the_old_ones_stay() {
     let f = fluid(&app);
     assert_eq!(f.world().settings().rest_density, 1000.0);
     let e = f.settings_error().expect("an error is reported");
-    assert!(e.contains("rest_density"), "{e}");
+    assert_eq!(e.path, "rest_density", "{e}");
     app.world_mut().resource_mut::<SphSettings>().rest_density = 998.0;
     app.update();
     assert!(fluid(&app).settings_error().is_none());
@@ -258,7 +258,7 @@ fn the_separation_guard_is_set_through_the_settings_and_bad_values_are_refused()
         app.update();
         let f = fluid(&app);
         let e = f.settings_error().expect("an error is reported");
-        assert!(e.contains("max_separation_speed"), "{bad}: {e}");
+        assert_eq!(e.path, "max_separation_speed", "{bad}: {e}");
         assert_eq!(f.world().guards.max_separation_speed, 2.5);
         assert_eq!(f.world().settings().rest_density, 1000.0);
     }

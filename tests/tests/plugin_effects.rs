@@ -1,20 +1,21 @@
-//! Effects through the plugin, headless: what is not declared in `SphEffects` costs nothing (no
-//! time, no buffer, no diagnostic value); adding one makes it run, removing it takes its cost
-//! away again; a refused list keeps the effects in force and says why.
+//! Effects through the plugin, headless: a game that declares nothing gets game water; what is
+//! not declared in `SphEffects` costs nothing (no time, no buffer, no diagnostic value); adding
+//! one makes it run, removing it takes its cost away again; a refused list keeps the effects in
+//! force and says why.
 
 use bevy::diagnostic::DiagnosticsStore;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
+use bevy_sph::ViscosityModel;
 use bevy_sph::core::effects::{EFFECT_KINDS, EffectKind, EffectSpec};
 use bevy_sph::core::emitter::FluidBlock;
 use bevy_sph::diagnostics;
 use bevy_sph::prelude::*;
-use bevy_sph::{SphEffect, SphViscosity};
 use std::time::Duration;
 
 /// A water block in a tank of boundary particles (the settings' own viscosity off, so nothing
 /// but pressure and gravity runs unless declared).
-fn app(plugin: SphPlugin, viscosity: SphViscosity) -> App {
+fn app(plugin: SphPlugin, viscosity: ViscosityModel) -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
@@ -71,8 +72,40 @@ fn memory(app: &App) -> usize {
 }
 
 #[test]
+fn a_game_that_declares_nothing_gets_game_water_and_can_trim_it() {
+    let mut app = app(SphPlugin::default(), ViscosityModel::Standard);
+    let world = app.world().resource::<FluidParticles>().world();
+    assert_eq!(world.effects(), &EffectSpec::GAME_WATER[..]);
+    assert_eq!(
+        world.base_viscosity(),
+        None,
+        "its viscosity replaces the settings'"
+    );
+    let times = run(&mut app, 5);
+    for kind in EffectKind::ALL {
+        let declared = EffectSpec::GAME_WATER.iter().any(|e| e.kind() == kind);
+        assert_eq!(times[kind.index()] > 0.0, declared, "{kind:?}");
+    }
+    // a scene trims it: only what it keeps runs
+    app.world_mut()
+        .resource_mut::<SphEffects>()
+        .remove(EffectKind::SurfaceTension);
+    let times = run(&mut app, 3);
+    assert_eq!(times[EffectKind::SurfaceTension.index()], 0.0);
+    assert!(times[EffectKind::BoundaryFriction.index()] > 0.0);
+    assert_eq!(
+        app.world()
+            .resource::<FluidParticles>()
+            .world()
+            .effects()
+            .len(),
+        2
+    );
+}
+
+#[test]
 fn removing_an_effect_removes_its_cost() {
-    let mut app = app(SphPlugin::default(), SphViscosity::None);
+    let mut app = app(SphPlugin::default().without_effects(), ViscosityModel::None);
     let steps_before = app.world().resource::<Time<Sph>>().steps_taken();
     // nothing declared: no effect time, no buffer, no diagnostic value
     let times = run(&mut app, 10);
@@ -86,7 +119,7 @@ fn removing_an_effect_removes_its_cost() {
     // surface tension declared: it runs, holds buffers, and only it shows a time
     app.world_mut()
         .resource_mut::<SphEffects>()
-        .set(SphEffect::SurfaceTension {
+        .set(EffectSpec::SurfaceTension {
             surface_tension: 0.0728,
             adhesion: 0.5,
         });
@@ -132,13 +165,14 @@ fn removing_an_effect_removes_its_cost() {
 #[test]
 fn the_builder_declares_effects_and_a_declared_viscosity_replaces_the_settings() {
     let plugin = SphPlugin::default()
+        .without_effects()
         .with_effect(EffectSpec::typical(EffectKind::Xsph))
-        .with_effect(SphEffect::Viscosity {
-            model: SphViscosity::MullerLaplacian,
+        .with_effect(EffectSpec::Viscosity {
+            model: ViscosityModel::MullerLaplacian,
             kinematic_viscosity: 2.0e-3,
         });
     // the settings ask for the standard viscosity; the declared one replaces it
-    let mut app = app(plugin, SphViscosity::Standard);
+    let mut app = app(plugin, ViscosityModel::Standard);
     let world = app.world().resource::<FluidParticles>().world();
     assert_eq!(world.effects().len(), 2, "declared before the first step");
     assert_eq!(world.base_viscosity(), None);
@@ -165,8 +199,8 @@ fn the_builder_declares_effects_and_a_declared_viscosity_replaces_the_settings()
 
 #[test]
 fn a_refused_effect_list_keeps_the_effects_in_force() {
-    let plugin = SphPlugin::default().with_effects([SphEffect::Xsph { factor: 0.05 }]);
-    let mut app = app(plugin, SphViscosity::None);
+    let plugin = SphPlugin::default().with_effects([EffectSpec::Xsph { factor: 0.05 }]);
+    let mut app = app(plugin, ViscosityModel::None);
     run(&mut app, 2);
     let in_force = app
         .world()
@@ -177,13 +211,13 @@ fn a_refused_effect_list_keeps_the_effects_in_force() {
     // an XSPH factor beyond 1 and a second bulk viscosity: both refused, naming the field
     for (edit, field) in [
         (
-            (|e: &mut SphEffects| e.set(SphEffect::Xsph { factor: 1.5 })) as fn(&mut SphEffects),
+            (|e: &mut SphEffects| e.set(EffectSpec::Xsph { factor: 1.5 })) as fn(&mut SphEffects),
             "effects[0].factor",
         ),
         (
             |e| {
-                e.set(SphEffect::typical(EffectKind::Viscosity));
-                e.set(SphEffect::typical(EffectKind::ImplicitViscosity));
+                e.set(EffectSpec::typical(EffectKind::Viscosity));
+                e.set(EffectSpec::typical(EffectKind::ImplicitViscosity));
             },
             "effects[2]",
         ),
@@ -193,7 +227,7 @@ fn a_refused_effect_list_keeps_the_effects_in_force() {
         let times = run(&mut app, 3);
         let fluid = app.world().resource::<FluidParticles>();
         let why = fluid.effects_error().expect("refused");
-        assert!(why.contains(field), "{field}: {why}");
+        assert_eq!(why.path, field, "{why}");
         assert_eq!(fluid.world().effects(), &in_force[..], "the old ones stay");
         assert!(times[EffectKind::Xsph.index()] > 0.0, "and keep running");
         assert_eq!(times[EffectKind::Viscosity.index()], 0.0);

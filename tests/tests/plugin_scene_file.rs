@@ -26,7 +26,7 @@ const GOOD: &str = r#"(
         max_particles: 5000,
     ),
     boundaries: [
-        (name: "tank", shape: BoxContainer(min: (0.0, 0.0, 0.0), max: (0.6, 0.5, 0.4))),
+        (name: "tank", pose: (translation: (0.3, 0.25, 0.2)), shape: Tank(half_extents: (0.3, 0.25, 0.2))),
     ],
     colliders: [
         (shape: Sphere(radius: 0.05), position: (0.5, 0.4, 0.3)),
@@ -238,7 +238,7 @@ fn bad_scene_files_are_refused_naming_file_and_field_and_the_scene_stays() {
         ),
         (
             "negative_sphere.sph.ron",
-            "(boundaries: [(shape: Sphere(center: (0.0, 0.0, 0.0), radius: -1.0))])",
+            "(boundaries: [(shape: Sphere(radius: -1.0))])",
             "boundaries[0].shape.radius",
         ),
         (
@@ -262,17 +262,17 @@ fn bad_scene_files_are_refused_naming_file_and_field_and_the_scene_stays() {
         load(&mut app, name);
         wait(&mut app, |s| s.failed.len() > k);
         let error = &app.world().resource::<Seen>().failed[k].error;
-        assert_eq!(error.path, *name);
+        assert_eq!(error.file.as_deref(), Some(*name));
         // the loader's own error, with the field apart (a syntax error has only a position)
-        let expected = (*field != "line 1").then_some(*field);
-        assert_eq!(error.field.as_deref(), expected, "{error}");
+        let expected = if *field == "line 1" { "" } else { *field };
+        assert_eq!(error.path, expected, "{error}");
         let text = error.to_string();
         assert!(
             text.contains(name) && text.contains(field),
             "{field}: {text}"
         );
         let shown = fluid(&app).scene_error().expect("kept for the UI");
-        assert!(shown.contains(name) && shown.contains(field), "{shown}");
+        assert_eq!(shown, error, "the UI shows the loader's error");
         let t = fluid(&app).world().time();
         for _ in 0..3 {
             app.update();

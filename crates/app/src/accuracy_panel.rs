@@ -16,6 +16,7 @@ use crate::history::StepSample;
 use crate::scenes::ActiveScene;
 use bevy::prelude::*;
 use bevy_egui::egui;
+use bevy_sph::core::error::ValidationError;
 use bevy_sph::core::presets::{Preset, PresetsFile};
 use bevy_sph::core::settings::{SimulationSettings, SolverSettings, TimeStepMode};
 use bevy_sph::prelude::*;
@@ -28,7 +29,7 @@ pub const MAX_ROWS: usize = 8;
 
 /// The measured presets, or why they could not be read.
 #[derive(Resource, Debug, Clone)]
-pub struct MeasuredPresets(pub Result<PresetsFile, String>);
+pub struct MeasuredPresets(pub Result<PresetsFile, ValidationError>);
 
 impl Default for MeasuredPresets {
     fn default() -> Self {
@@ -38,12 +39,8 @@ impl Default for MeasuredPresets {
 
 /// Reads and checks a presets file; the error says what is wrong (the app then shows it
 /// instead of the preset buttons).
-pub fn parse_presets(json: &str) -> Result<PresetsFile, String> {
-    let file: PresetsFile =
-        serde_json::from_str(json).map_err(|e| format!("accuracy_presets.json: {e}"))?;
-    file.validate()
-        .map_err(|e| format!("accuracy_presets.json: {e}"))?;
-    Ok(file)
+pub fn parse_presets(json: &str) -> Result<PresetsFile, ValidationError> {
+    PresetsFile::from_json(json).map_err(|e| e.in_file("accuracy_presets.json"))
 }
 
 /// The settings an accuracy measurement is kept under: the pressure solver and the step
@@ -286,7 +283,7 @@ pub fn show(
                     }
                 }
                 Err(e) => {
-                    ui.colored_label(egui::Color32::LIGHT_RED, e);
+                    ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
                 }
             }
             ui.label("measured here, since the scene (re)started:");
@@ -359,15 +356,14 @@ mod tests {
 
     #[test]
     fn a_broken_presets_file_is_an_error_not_a_panic() {
-        assert!(
-            parse_presets("{")
-                .unwrap_err()
-                .contains("accuracy_presets.json")
-        );
+        let e = parse_presets("{").unwrap_err();
+        assert_eq!(e.file.as_deref(), Some("accuracy_presets.json"), "{e}");
+        assert!(e.reason.contains("line 1"), "{e}");
         let bad = PRESETS_JSON.replacen("\"dt\": 0.001", "\"dt\": -1.0", 1);
         assert_ne!(bad, PRESETS_JSON, "the game preset has a fixed dt of 1 ms");
         let e = parse_presets(&bad).unwrap_err();
-        assert!(e.contains("presets[0]") && e.contains("dt"), "{e}");
+        assert_eq!(e.path, "presets[0].time_step.dt", "{e}");
+        assert!(e.reason.contains("game"), "{e}");
     }
 
     #[test]

@@ -11,7 +11,7 @@ use bevy::prelude::*;
 use bevy_egui::egui;
 use bevy_sph::core::effects::EffectKind;
 use bevy_sph::prelude::*;
-use bevy_sph::{SphEffect, SphViscosity};
+use bevy_sph::{EffectSpec, ViscosityModel};
 
 /// The Effects section's draft and the reason it was refused, if it was.
 #[derive(Resource, Debug, Default, Clone)]
@@ -114,7 +114,7 @@ pub fn show(ui: &mut egui::Ui, panel: &mut EffectsPanel, fluid: &FluidParticles,
                     .show_ui(ui, |ui| {
                         for kind in kinds {
                             if ui.selectable_label(false, label(kind)).clicked() {
-                                d.set(SphEffect::typical(kind));
+                                d.set(EffectSpec::typical(kind));
                             }
                         }
                     });
@@ -145,23 +145,23 @@ pub fn show(ui: &mut egui::Ui, panel: &mut EffectsPanel, fluid: &FluidParticles,
     draft.effects = Some(d);
 }
 
-fn parameters(ui: &mut egui::Ui, effect: &mut SphEffect) {
+fn parameters(ui: &mut egui::Ui, effect: &mut EffectSpec) {
     match effect {
-        SphEffect::Viscosity {
+        EffectSpec::Viscosity {
             model,
             kinematic_viscosity,
         } => {
             ui.horizontal(|ui| {
                 for (m, name) in [
-                    (SphViscosity::Standard, "standard"),
-                    (SphViscosity::MullerLaplacian, "Müller 2003 Laplacian"),
+                    (ViscosityModel::Standard, "standard"),
+                    (ViscosityModel::MullerLaplacian, "Müller 2003 Laplacian"),
                 ] {
                     ui.selectable_value(model, m, name);
                 }
             });
             number(ui, "ν (m²/s)", kinematic_viscosity, 1e-4, -1.0..=10.0);
         }
-        SphEffect::ImplicitViscosity {
+        EffectSpec::ImplicitViscosity {
             kinematic_viscosity,
             boundary_viscosity,
             tolerance,
@@ -181,18 +181,18 @@ fn parameters(ui: &mut egui::Ui, effect: &mut SphEffect) {
                 ui.label("max iterations");
             });
         }
-        SphEffect::Xsph { factor } => number(ui, "factor", factor, 0.005, -1.0..=2.0),
-        SphEffect::SurfaceTension {
+        EffectSpec::Xsph { factor } => number(ui, "factor", factor, 0.005, -1.0..=2.0),
+        EffectSpec::SurfaceTension {
             surface_tension,
             adhesion,
         } => {
             number(ui, "σ (N/m)", surface_tension, 0.005, -1.0..=100.0);
             number(ui, "adhesion (N/m)", adhesion, 0.01, -1.0..=100.0);
         }
-        SphEffect::VorticityConfinement { strength } => {
+        EffectSpec::VorticityConfinement { strength } => {
             number(ui, "strength (m/s)", strength, 0.005, -1.0..=10.0);
         }
-        SphEffect::BoundaryFriction {
+        EffectSpec::BoundaryFriction {
             kinematic_viscosity,
         } => number(
             ui,
@@ -211,11 +211,11 @@ mod tests {
     #[test]
     fn a_bad_parameter_is_refused_naming_the_field() {
         let mut d = SphEffects::new([
-            SphEffect::typical(EffectKind::Viscosity),
-            SphEffect::typical(EffectKind::SurfaceTension),
+            EffectSpec::typical(EffectKind::Viscosity),
+            EffectSpec::typical(EffectKind::SurfaceTension),
         ]);
         apply_effects_draft(&d).unwrap();
-        d.set(SphEffect::SurfaceTension {
+        d.set(EffectSpec::SurfaceTension {
             surface_tension: 0.07,
             adhesion: -1.0,
         });
@@ -225,11 +225,11 @@ mod tests {
 
     #[test]
     fn the_add_list_offers_what_is_missing_and_no_second_bulk_viscosity() {
-        let none = SphEffects::default();
+        let none = SphEffects::none();
         assert_eq!(addable(&none), EffectKind::ALL.to_vec());
         let some = SphEffects::new([
-            SphEffect::typical(EffectKind::Viscosity),
-            SphEffect::typical(EffectKind::Xsph),
+            EffectSpec::typical(EffectKind::Viscosity),
+            EffectSpec::typical(EffectKind::Xsph),
         ]);
         let kinds = addable(&some);
         assert_eq!(
@@ -243,7 +243,7 @@ mod tests {
         // whatever is added from the list validates
         for k in kinds {
             let mut e = some.clone();
-            e.set(SphEffect::typical(k));
+            e.set(EffectSpec::typical(k));
             apply_effects_draft(&e).unwrap();
         }
     }

@@ -13,7 +13,7 @@ use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 use bevy_sph::prelude::*;
-use bevy_sph::{SphKernel, SphTimeStep, SphViscosity};
+use bevy_sph::{KernelKind, TimeStepMode, ViscosityModel};
 
 /// The inspector's draft and the reason it was refused, if it was.
 #[derive(Resource, Debug, Default, Clone)]
@@ -138,6 +138,17 @@ fn inspector(
             egui::CollapsingHeader::new("Solver")
                 .default_open(true)
                 .show(ui, |ui| {
+                    egui::ComboBox::from_label("backend")
+                        .selected_text(d.backend.name())
+                        .show_ui(ui, |ui| {
+                            for b in bevy_sph::Backend::ALL {
+                                ui.selectable_value(&mut d.backend, b, b.name());
+                            }
+                        })
+                        .response
+                        .on_hover_text(
+                            "auto: the GPU on a hardware adapter when every part of the scene                              runs there; gpu: the GPU whenever it can (else the CPU, saying why)",
+                        );
                     egui::ComboBox::from_label("pressure solver")
                         .selected_text(solver_name(d.solver))
                         .show_ui(ui, |ui| {
@@ -149,9 +160,9 @@ fn inspector(
                         .selected_text(format!("{:?}", d.kernel))
                         .show_ui(ui, |ui| {
                             for k in [
-                                SphKernel::CubicSpline,
-                                SphKernel::WendlandC2,
-                                SphKernel::Muller2003,
+                                KernelKind::CubicSpline,
+                                KernelKind::WendlandC2,
+                                KernelKind::Muller2003,
                             ] {
                                 ui.selectable_value(&mut d.kernel, k, format!("{k:?}"));
                             }
@@ -214,9 +225,9 @@ fn inspector(
                         .selected_text(format!("{:?}", d.viscosity))
                         .show_ui(ui, |ui| {
                             for v in [
-                                SphViscosity::None,
-                                SphViscosity::Standard,
-                                SphViscosity::MullerLaplacian,
+                                ViscosityModel::None,
+                                ViscosityModel::Standard,
+                                ViscosityModel::MullerLaplacian,
                             ] {
                                 ui.selectable_value(&mut d.viscosity, v, format!("{v:?}"));
                             }
@@ -258,7 +269,7 @@ fn inspector(
             });
 
             egui::CollapsingHeader::new("Time step").show(ui, |ui| {
-                let mut cfl_mode = matches!(d.time_step, SphTimeStep::Cfl { .. });
+                let mut cfl_mode = matches!(d.time_step, TimeStepMode::Cfl { .. });
                 ui.horizontal(|ui| {
                     if ui
                         .radio_value(&mut cfl_mode, true, "CFL-adaptive")
@@ -266,14 +277,14 @@ fn inspector(
                         || ui.radio_value(&mut cfl_mode, false, "fixed").changed()
                     {
                         d.time_step = if cfl_mode {
-                            SphTimeStep::default()
+                            TimeStepMode::default()
                         } else {
-                            SphTimeStep::Fixed { dt: 1.0e-3 }
+                            TimeStepMode::Fixed { dt: 1.0e-3 }
                         };
                     }
                 });
                 match &mut d.time_step {
-                    SphTimeStep::Cfl {
+                    TimeStepMode::Cfl {
                         cfl,
                         dt_min,
                         dt_max,
@@ -282,7 +293,7 @@ fn inspector(
                         number(ui, "dt min (s)", dt_min, 1e-5, -1.0..=1.0);
                         number(ui, "dt max (s)", dt_max, 1e-4, -1.0..=1.0);
                     }
-                    SphTimeStep::Fixed { dt } => number(ui, "dt (s)", dt, 1e-4, -1.0..=1.0),
+                    TimeStepMode::Fixed { dt } => number(ui, "dt (s)", dt, 1e-4, -1.0..=1.0),
                 }
                 int(
                     ui,
@@ -565,6 +576,27 @@ fn live_figures(
         ui.label("ms per step");
         ui.label(format!("{:.2}", f.times.total_ms()));
         ui.end_row();
+        let b = &fluid.backend().choice;
+        ui.label("backend");
+        ui.label(format!(
+            "{}{}",
+            b.backend,
+            b.adapter
+                .as_deref()
+                .map_or(String::new(), |a| format!(" on {a}"))
+        ))
+        .on_hover_text(format!(
+            "asked for {}: {}",
+            fluid.backend().requested,
+            b.reason
+        ));
+        ui.end_row();
+        ui.label("");
+        ui.label(match fluid.backend_error() {
+            Some(e) => egui::RichText::new(e).color(egui::Color32::LIGHT_RED),
+            None => egui::RichText::new(&b.reason).weak(),
+        });
+        ui.end_row();
         ui.label("density error");
         ui.label(format!(
             "{:.3} % mean, {:.2} % max",
@@ -745,7 +777,7 @@ mod tests {
             (|s| s.max_density_error_pct = -0.1, "max_density_error"),
             (
                 |s| {
-                    s.time_step = SphTimeStep::Cfl {
+                    s.time_step = TimeStepMode::Cfl {
                         cfl: 0.4,
                         dt_min: 0.01,
                         dt_max: 0.001,

@@ -7,7 +7,7 @@ use bevy::prelude::*;
 use bevy::world_serialization::{WorldAssetRoot, WorldInstanceReady};
 use bevy_sph::core::emitter::FluidBlock;
 use bevy_sph::prelude::*;
-use bevy_sph::{SphEffect, SphTimeStep, SphViscosity};
+use bevy_sph::{EffectSpec, TimeStepMode, ViscosityModel};
 
 /// Which scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Reflect)]
@@ -63,6 +63,8 @@ pub struct SceneOverrides {
     pub particles: Option<usize>,
     /// Pressure solver.
     pub solver: Option<SolverKind>,
+    /// Where the fluid is stepped (`--backend`).
+    pub backend: Option<bevy_sph::Backend>,
     /// A scene file (an asset path) whose fluid, settings and effects replace the scene's at
     /// the first load and at every reset (R); opening a scene (1, 2) drops it.
     pub scene_file: Option<String>,
@@ -137,10 +139,10 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             particle_radius: 0.0025,
             max_particles: 8000,
             // the viscosity is declared in `scene_effects`
-            viscosity: SphViscosity::None,
+            viscosity: ViscosityModel::None,
             solver: SolverKind::Dfsph,
             max_density_error_pct: 0.05,
-            time_step: SphTimeStep::Cfl {
+            time_step: TimeStepMode::Cfl {
                 cfl: 0.4,
                 dt_min: 1.0e-5,
                 dt_max: 4.0e-3,
@@ -155,10 +157,10 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             particle_radius: 0.008,
             max_particles: 8000,
             // the viscosity is declared in `scene_effects`
-            viscosity: SphViscosity::None,
+            viscosity: ViscosityModel::None,
             solver: SolverKind::Dfsph,
             max_density_error_pct: 0.05,
-            time_step: SphTimeStep::Cfl {
+            time_step: TimeStepMode::Cfl {
                 cfl: 0.4,
                 dt_min: 1.0e-5,
                 dt_max: 5.0e-3,
@@ -174,29 +176,14 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
 /// The effects a scene declares, and no more (what is not declared costs nothing).
 pub fn scene_effects(kind: SceneKind) -> SphEffects {
     match kind {
-        SceneKind::Teapot => SphEffects::new([
-            // ν = 10⁻³ m²/s keeps the explicit-viscosity bound (0.1 (2r)²/ν = 2.5 ms) above
-            // the CFL step of the stream
-            SphEffect::Viscosity {
-                model: SphViscosity::Standard,
-                kinematic_viscosity: 1.0e-3,
-            },
-            // water's σ (κ = 2.8 calibrated from drop oscillations, see
-            // sph::effects::surface_tension) and the adhesion of docs/effects.md: the stream
-            // holds together and wets the cup
-            SphEffect::SurfaceTension {
-                surface_tension: 0.0728,
-                adhesion: 0.5,
-            },
-            // the water slows along the cup wall instead of sliding; at ν_b = ν its step bound
-            // is the viscosity's, so the steps stay as long
-            SphEffect::BoundaryFriction {
-                kinematic_viscosity: 1.0e-3,
-            },
-        ]),
+        // the plugin's game water (sph::effects::EffectSpec::GAME_WATER): viscosity
+        // ν = 10⁻³ m²/s (its step bound 0.1 (2r)²/ν = 2.5 ms stays above the stream's CFL
+        // step), water's σ with the adhesion of docs/effects.md (the stream holds together and
+        // wets the cup) and wall friction at ν_b = ν (the same step bound)
+        SceneKind::Teapot => SphEffects::game_water(),
         // the report's box: explicit viscosity only
-        SceneKind::Box => SphEffects::new([SphEffect::Viscosity {
-            model: SphViscosity::Standard,
+        SceneKind::Box => SphEffects::new([EffectSpec::Viscosity {
+            model: ViscosityModel::Standard,
             kinematic_viscosity: 2.0e-3,
         }]),
     }
@@ -210,6 +197,9 @@ pub fn settings_for(kind: SceneKind, overrides: &SceneOverrides) -> SphSettings 
     }
     if let Some(solver) = overrides.solver {
         s.solver = solver;
+    }
+    if let Some(backend) = overrides.backend {
+        s.backend = backend;
     }
     s
 }
@@ -535,10 +525,12 @@ mod tests {
             let o = SceneOverrides {
                 particles: Some(123),
                 solver: Some(SolverKind::Wcsph),
+                backend: Some(bevy_sph::Backend::Cpu),
                 scene_file: None,
             };
             let s = settings_for(k, &o);
             assert_eq!((s.max_particles, s.solver), (123, SolverKind::Wcsph));
+            assert_eq!(s.backend, bevy_sph::Backend::Cpu);
         }
     }
 
@@ -578,7 +570,7 @@ mod tests {
         )
         .unwrap();
         world
-            .set_effects(vec![scene_effects(SceneKind::Teapot).0[0].to_core()])
+            .set_effects(vec![scene_effects(SceneKind::Teapot).0[0]])
             .unwrap();
         let viscosity_only = world.step_limits(0.4).viscous;
         world

@@ -80,7 +80,7 @@ fn a_reset_restores_the_scenes_declared_effects() {
     // edited at run time (as the inspector does): XSPH added, the viscosity removed
     {
         let mut effects = app.world_mut().resource_mut::<SphEffects>();
-        effects.set(bevy_sph::SphEffect::typical(EffectKind::Xsph));
+        effects.set(bevy_sph::EffectSpec::typical(EffectKind::Xsph));
         effects.remove(EffectKind::Viscosity);
     }
     let times = run(&mut app, 3);

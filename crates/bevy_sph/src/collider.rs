@@ -9,53 +9,10 @@ use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
 use bevy::world_serialization::{WorldAssetRoot, WorldInstanceReady};
 use sph::boundary::{BoundaryId, BoundaryMotion, BoundarySet, Pose};
-use sph::collider::{Collider, ColliderShape};
-use sph::sampling::{self, SamplingError};
-
-/// The geometry of a collider, in the entity's local frame (scaled by its transform).
-#[derive(Reflect, Debug, Clone, PartialEq)]
-pub enum SphColliderShape {
-    /// A solid box.
-    Cuboid {
-        /// Half extents (m).
-        half_extents: Vec3,
-    },
-    /// A closed container whose inner walls are at ±`half_extents`.
-    Tank {
-        /// Half extents of the inside (m).
-        half_extents: Vec3,
-        /// Wall thickness (m).
-        thickness: f32,
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius (m).
-        radius: f32,
-    },
-    /// A capped cylinder along local y.
-    Cylinder {
-        /// Radius (m).
-        radius: f32,
-        /// Half height (m).
-        half_height: f32,
-    },
-    /// An open cup along local y, the origin at the centre of its inner floor.
-    Cup {
-        /// Inner radius (m).
-        inner_radius: f32,
-        /// Inner height, floor to rim (m).
-        inner_height: f32,
-        /// Wall and bottom thickness (m).
-        wall_thickness: f32,
-    },
-    /// A half-space below the plane through the origin with this normal (analytic only).
-    Plane {
-        /// Normal (local).
-        normal: Vec3,
-    },
-    /// The triangles of the entity's own [`Mesh3d`].
-    Mesh,
-}
+use sph::collider::Collider;
+use sph::error::ValidationError;
+use sph::sampling;
+use sph::shape::Shape;
 
 /// How the collider acts on the fluid.
 #[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -67,47 +24,41 @@ pub enum ColliderRepresentation {
     Analytic,
 }
 
-/// Whether the collider moves.
-#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ColliderMotion {
-    /// Never moves (built once).
-    #[default]
-    Static,
-    /// Follows its transform; its velocity pushes the fluid.
-    Kinematic,
-}
-
-/// A collider for the fluid. Its transform places it; with [`ColliderMotion::Kinematic`] its
-/// boundary particles follow the transform every fixed step and carry its velocity.
+/// A collider for the fluid: a core [`Shape`] in the entity's local frame (metres, half
+/// extents; scaled by the transform), placed by its transform. With
+/// [`BoundaryMotion::Kinematic`] its boundary particles follow the transform every fixed step
+/// and carry its velocity. A [`Shape::Mesh`] with no vertices ([`SphCollider::from_mesh`])
+/// takes the triangles of the entity's own [`Mesh3d`].
 #[derive(Component, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Component)]
 #[require(Transform)]
 pub struct SphCollider {
-    /// Geometry.
-    pub shape: SphColliderShape,
+    /// Geometry, in the entity's local frame.
+    pub shape: Shape,
     /// Boundary particles or analytic.
     pub representation: ColliderRepresentation,
     /// Static or kinematic.
-    pub motion: ColliderMotion,
+    pub motion: BoundaryMotion,
 }
 
 impl SphCollider {
-    fn new(shape: SphColliderShape) -> Self {
+    /// A static collider of boundary particles with this shape.
+    pub fn new(shape: Shape) -> Self {
         Self {
             shape,
             representation: ColliderRepresentation::BoundaryParticles,
-            motion: ColliderMotion::Static,
+            motion: BoundaryMotion::Static,
         }
     }
 
     /// A solid box.
     pub fn cuboid(half_extents: Vec3) -> Self {
-        Self::new(SphColliderShape::Cuboid { half_extents })
+        Self::new(Shape::Cuboid { half_extents })
     }
 
     /// A closed tank with inner walls at ±`half_extents`.
     pub fn tank(half_extents: Vec3, thickness: f32) -> Self {
-        Self::new(SphColliderShape::Tank {
+        Self::new(Shape::Tank {
             half_extents,
             thickness,
         })
@@ -115,12 +66,12 @@ impl SphCollider {
 
     /// A sphere.
     pub fn sphere(radius: f32) -> Self {
-        Self::new(SphColliderShape::Sphere { radius })
+        Self::new(Shape::Sphere { radius })
     }
 
     /// A capped cylinder along local y.
     pub fn cylinder(radius: f32, half_height: f32) -> Self {
-        Self::new(SphColliderShape::Cylinder {
+        Self::new(Shape::Cylinder {
             radius,
             half_height,
         })
@@ -128,7 +79,7 @@ impl SphCollider {
 
     /// An open cup along local y (origin at the inner floor's centre).
     pub fn cup(inner_radius: f32, inner_height: f32, wall_thickness: f32) -> Self {
-        Self::new(SphColliderShape::Cup {
+        Self::new(Shape::Cup {
             inner_radius,
             inner_height,
             wall_thickness,
@@ -137,17 +88,20 @@ impl SphCollider {
 
     /// A ground plane (analytic).
     pub fn plane(normal: Vec3) -> Self {
-        Self::new(SphColliderShape::Plane { normal }).analytic()
+        Self::new(Shape::Plane { normal }).analytic()
     }
 
     /// The entity's own mesh.
     pub fn from_mesh() -> Self {
-        Self::new(SphColliderShape::Mesh)
+        Self::new(Shape::Mesh {
+            vertices: Vec::new(),
+            triangles: Vec::new(),
+        })
     }
 
     /// Make it follow its transform.
     pub fn kinematic(mut self) -> Self {
-        self.motion = ColliderMotion::Kinematic;
+        self.motion = BoundaryMotion::Kinematic;
         self
     }
 
@@ -195,7 +149,7 @@ pub struct SphColliderHierarchy {
     /// Representation of the built colliders.
     pub representation: ColliderRepresentation,
     /// Motion of the built colliders.
-    pub motion: ColliderMotion,
+    pub motion: BoundaryMotion,
 }
 
 impl SphColliderHierarchy {
@@ -351,24 +305,40 @@ pub(crate) fn watch_hierarchy_loads(
     }
 }
 
-/// World-space triangles of a triangle-list mesh with `scale` applied (local frame).
-pub fn mesh_triangles(mesh: &Mesh, scale: Vec3) -> Result<Vec<[Vec3; 3]>, String> {
+/// Triangles of a triangle-list mesh with `scale` applied (local frame); the error names the
+/// mesh attribute at fault (`primitive_topology`, `positions`, `indices`).
+pub fn mesh_triangles(mesh: &Mesh, scale: Vec3) -> Result<Vec<[Vec3; 3]>, ValidationError> {
     if mesh.primitive_topology() != PrimitiveTopology::TriangleList {
-        return Err(format!(
-            "mesh topology {:?} is not a triangle list",
-            mesh.primitive_topology()
+        return Err(ValidationError::new(
+            "primitive_topology",
+            format!("{:?} is not a triangle list", mesh.primitive_topology()),
         ));
     }
     let positions = match mesh.try_attribute_option(Mesh::ATTRIBUTE_POSITION) {
         Ok(Some(VertexAttributeValues::Float32x3(p))) => p,
-        Ok(_) => return Err("mesh has no Float32x3 positions".into()),
-        Err(e) => return Err(format!("mesh data not available: {e}")),
+        Ok(_) => {
+            return Err(ValidationError::new(
+                "positions",
+                "the mesh has no Float32x3 positions",
+            ));
+        }
+        Err(e) => {
+            return Err(ValidationError::new(
+                "positions",
+                format!("mesh data not available: {e}"),
+            ));
+        }
     };
-    let vertex = |i: usize| -> Result<Vec3, String> {
+    let vertex = |i: usize| -> Result<Vec3, ValidationError> {
         positions
             .get(i)
             .map(|p| Vec3::from(*p) * scale)
-            .ok_or_else(|| format!("index {i} beyond {} vertices", positions.len()))
+            .ok_or_else(|| {
+                ValidationError::new(
+                    "indices",
+                    format!("index {i} beyond the {} vertices", positions.len()),
+                )
+            })
     };
     let mut out = Vec::new();
     match mesh.try_indices_option() {
@@ -386,118 +356,43 @@ pub fn mesh_triangles(mesh: &Mesh, scale: Vec3) -> Result<Vec<[Vec3; 3]>, String
                 out.push([vertex(3 * t)?, vertex(3 * t + 1)?, vertex(3 * t + 2)?]);
             }
         }
-        Err(e) => return Err(format!("mesh indices not available: {e}")),
+        Err(e) => {
+            return Err(ValidationError::new(
+                "indices",
+                format!("mesh indices not available: {e}"),
+            ));
+        }
     }
     Ok(out)
 }
 
-/// Boundary particles of a shape in its local frame, scaled.
+/// Whether the shape stands for the entity's own mesh.
+fn is_entity_mesh(shape: &Shape) -> bool {
+    matches!(shape, Shape::Mesh { vertices, .. } if vertices.is_empty())
+}
+
+/// Boundary particles of a shape in its local frame, scaled (the entity's own mesh for an
+/// empty [`Shape::Mesh`]).
 fn sample_shape(
-    shape: &SphColliderShape,
+    shape: &Shape,
     scale: Vec3,
     spacing: f32,
     mesh: Option<&Mesh>,
-) -> Result<Vec<Vec3>, String> {
-    let s = scale.abs();
-    let e = |e: SamplingError| e.to_string();
-    match *shape {
-        SphColliderShape::Cuboid { half_extents } => {
-            let h = half_extents * s;
-            sampling::box_surface(-h, h, spacing).map_err(e)
-        }
-        SphColliderShape::Tank {
-            half_extents,
-            thickness,
-        } => {
-            let h = half_extents * s;
-            let layers = (thickness / spacing).round().max(1.0) as u32;
-            sampling::box_container(-h, h, spacing, layers).map_err(e)
-        }
-        SphColliderShape::Sphere { radius } => {
-            sampling::sphere_surface(Vec3::ZERO, radius * s.max_element(), spacing).map_err(e)
-        }
-        SphColliderShape::Cylinder {
-            radius,
-            half_height,
-        } => sampling::cylinder_surface(
-            Vec3::ZERO,
-            radius * s.x.max(s.z),
-            2.0 * half_height * s.y,
-            spacing,
-        )
-        .map_err(e),
-        SphColliderShape::Cup {
-            inner_radius,
-            inner_height,
-            wall_thickness,
-        } => sampling::cup(
-            Vec3::ZERO,
-            inner_radius * s.x.max(s.z),
-            inner_height * s.y,
-            wall_thickness * s.x.max(s.z),
-            spacing,
-        )
-        .map_err(e),
-        SphColliderShape::Plane { .. } => {
-            Err("a plane is infinite: use the analytic representation".into())
-        }
-        SphColliderShape::Mesh => {
-            let mesh = mesh.ok_or("the entity has no loaded Mesh3d")?;
-            let tris = mesh_triangles(mesh, scale)?;
-            sampling::triangle_mesh(&tris, spacing).map_err(e)
-        }
+) -> Result<Vec<Vec3>, ValidationError> {
+    if is_entity_mesh(shape) {
+        let mesh = mesh.ok_or_else(|| ValidationError::whole("the entity has no loaded Mesh3d"))?;
+        let tris = mesh_triangles(mesh, scale)?;
+        return sampling::triangle_mesh(&tris, spacing).map_err(ValidationError::from);
     }
+    shape.scaled(scale).sample(spacing)
 }
 
-/// The analytic collider for a shape at a pose.
-fn analytic(
-    shape: &SphColliderShape,
-    scale: Vec3,
-    translation: Vec3,
-    rotation: Quat,
-) -> Option<Collider> {
-    let s = scale.abs();
-    let shape = match *shape {
-        SphColliderShape::Cuboid { half_extents } => ColliderShape::Cuboid {
-            half_extents: half_extents * s,
-        },
-        SphColliderShape::Tank {
-            half_extents,
-            thickness,
-        } => {
-            let c = Collider::new(
-                ColliderShape::Cuboid {
-                    half_extents: half_extents * s,
-                },
-                translation,
-            )
-            .with_rotation(rotation)
-            .container(thickness);
-            return Some(c);
-        }
-        SphColliderShape::Sphere { radius } => ColliderShape::Sphere {
-            radius: radius * s.max_element(),
-        },
-        SphColliderShape::Cylinder {
-            radius,
-            half_height,
-        } => ColliderShape::Cylinder {
-            radius: radius * s.x.max(s.z),
-            half_height: half_height * s.y,
-        },
-        SphColliderShape::Cup {
-            inner_radius,
-            inner_height,
-            wall_thickness,
-        } => ColliderShape::Cup {
-            inner_radius: inner_radius * s.x.max(s.z),
-            inner_height: inner_height * s.y,
-            wall_thickness: wall_thickness * s.x.max(s.z),
-        },
-        SphColliderShape::Plane { normal } => ColliderShape::Plane { normal },
-        SphColliderShape::Mesh => return None,
-    };
-    Some(Collider::new(shape, translation).with_rotation(rotation))
+/// The analytic collider for a shape at a pose (`None` for a mesh).
+fn analytic(shape: &Shape, scale: Vec3, translation: Vec3, rotation: Quat) -> Option<Collider> {
+    let (shape, mode) = shape.scaled(scale).analytic()?;
+    let mut c = Collider::new(shape, translation).with_rotation(rotation);
+    c.mode = mode;
+    Some(c)
 }
 
 /// Angular velocity that turns `from` into `to` in `dt`.
@@ -554,7 +449,7 @@ pub(crate) fn sync_colliders(
             }
         };
         let (last_t, last_r) = body.last_pose.unwrap_or((translation, rotation));
-        let (lin, ang) = if collider.motion == ColliderMotion::Kinematic && dt > 0.0 {
+        let (lin, ang) = if collider.motion == BoundaryMotion::Kinematic && dt > 0.0 {
             (
                 (translation - last_t) / dt,
                 angular_velocity(last_r, rotation, dt),
@@ -585,7 +480,7 @@ pub(crate) fn sync_colliders(
                 let key = (collider.clone(), scale, spacing);
                 if body.built.as_ref() != Some(&key) {
                     let mesh = mesh3d.and_then(|m| meshes.as_ref()?.get(&m.0));
-                    if collider.shape == SphColliderShape::Mesh && mesh.is_none() {
+                    if is_entity_mesh(&collider.shape) && mesh.is_none() {
                         continue; // wait for the mesh to load
                     }
                     match sample_shape(&collider.shape, scale, spacing, mesh) {
@@ -593,10 +488,7 @@ pub(crate) fn sync_colliders(
                             if let Some(id) = body.boundary.take() {
                                 world.boundaries.remove(id);
                             }
-                            let motion = match collider.motion {
-                                ColliderMotion::Static => BoundaryMotion::Static,
-                                ColliderMotion::Kinematic => BoundaryMotion::Kinematic,
-                            };
+                            let motion = collider.motion;
                             let label = name.map_or_else(|| format!("{entity}"), |n| n.to_string());
                             body.particles = points.len();
                             let pose = Pose {
@@ -614,7 +506,7 @@ pub(crate) fn sync_colliders(
                     }
                     body.built = Some(key);
                 }
-                if collider.motion == ColliderMotion::Kinematic
+                if collider.motion == BoundaryMotion::Kinematic
                     && let Some(set) = body.boundary.and_then(|id| world.boundaries.get_mut(id))
                 {
                     // start the fixed step at the last pose; the substeps carry the set to the

@@ -37,6 +37,11 @@ pub static EFFECT_MS: [DiagnosticPath; EFFECT_KINDS] = [
     DiagnosticPath::const_new("sph/effects/vorticity_confinement_ms"),
     DiagnosticPath::const_new("sph/effects/boundary_friction_ms"),
 ];
+/// Wall time of the program's custom forces together in the last fixed step (ms; no value
+/// while none is added). Each one's time is in
+/// [`FluidWorld::custom_forces`](sph::world::FluidWorld::custom_forces).
+pub const CUSTOM_FORCES_MS: DiagnosticPath =
+    DiagnosticPath::const_new("sph/effects/custom_forces_ms");
 /// Bytes held in effect buffers (KiB).
 pub const EFFECT_BUFFERS_KB: DiagnosticPath = DiagnosticPath::const_new("sph/effects/buffers_kb");
 
@@ -96,6 +101,7 @@ impl Plugin for SphDiagnosticsPlugin {
             DENSITY_ERROR_PCT,
             PRESSURE_ITERATIONS,
             EFFECT_BUFFERS_KB,
+            CUSTOM_FORCES_MS,
         ]
         .into_iter()
         .chain(EFFECT_MS.iter().cloned())
@@ -135,6 +141,18 @@ pub(crate) fn record_effect_diagnostics(
                 d.add_measurement(DiagnosticMeasurement {
                     time: now,
                     value: times.effect(kind),
+                });
+            }
+        } else if d.history_len() > 0 {
+            d.clear_history();
+        }
+    }
+    if let Some(d) = store.get_mut(&CUSTOM_FORCES_MS) {
+        if world.effects_have_custom_forces() {
+            if d.is_enabled {
+                d.add_measurement(DiagnosticMeasurement {
+                    time: now,
+                    value: times.custom_ms,
                 });
             }
         } else if d.history_len() > 0 {

@@ -25,6 +25,7 @@
 //! | [`SphSettings`], [`SphGravity`] | numerics, gravity |
 //! | `Time<`[`Sph`]`>` ([`SphTime`]) | the fluid's clock: pause, single step, relative speed |
 //! | [`SphEffects`] | the opt-in effects the fluid runs (viscosity, XSPH, surface tension and adhesion, vorticity confinement, boundary friction) |
+//! | [`SphSettings::backend`], [`FluidParticles::backend`] | `cpu`, `gpu` or `auto`: where the fluid is stepped ([`gpu`]: Bevy's render device, asynchronous read-back, fall-back to the CPU) |
 //! | [`SphSceneAsset`], [`LoadSphScene`] | a scene file (RON) through the `AssetServer`, and the message that applies it |
 //!
 //! ## Quick start
@@ -60,7 +61,8 @@
 //!
 //! ## Colliders
 //!
-//! An [`SphCollider`] is a shape and two choices. [`ColliderRepresentation::BoundaryParticles`]
+//! An [`SphCollider`] is a core [`Shape`](sph::shape::Shape) (the vocabulary of scene files
+//! too: local frame, metres, half extents) and two choices. [`ColliderRepresentation::BoundaryParticles`]
 //! (the default) samples the surface into boundary particles (Akinci 2012) that take part in
 //! the SPH sums: it holds water, and it is the only choice for a mesh.
 //! [`ColliderRepresentation::Analytic`] ([`SphCollider::analytic`]) pushes out the particles
@@ -70,7 +72,8 @@
 //! the shape, the entity's scale or the particle radius changes; moving it is cheap. The
 //! plugin adds an [`SphColliderBody`] with the boundary's particle count.
 //!
-//! [`ColliderMotion::Static`] (the default) never moves; [`ColliderMotion::Kinematic`]
+//! [`BoundaryMotion::Static`](sph::boundary::BoundaryMotion) (the default) never moves;
+//! [`BoundaryMotion::Kinematic`](sph::boundary::BoundaryMotion)
 //! ([`SphCollider::kinematic`]) follows its transform: move it like any entity. Its linear and
 //! angular velocity are the change of its pose since the last step divided by the step; its
 //! boundary particles travel from the old pose to the new one over the substeps and push the
@@ -174,8 +177,8 @@
 //! [`FluidParticles::settings_error`] until fixed. The particle radius fixes the particles'
 //! mass, so it applies on reset: at the fixed step after [`FluidParticles::clear_fluid`].
 //!
-//! Fixed steps are split into substeps. [`SphTimeStep::Cfl`] (the default) takes the largest
-//! substep the stability bounds allow, clamped to `dt_min..=dt_max`; [`SphTimeStep::Fixed`]
+//! Fixed steps are split into substeps. [`TimeStepMode::Cfl`] (the default) takes the largest
+//! substep the stability bounds allow, clamped to `dt_min..=dt_max`; [`TimeStepMode::Fixed`]
 //! substeps are split when they exceed them. The bounds
 //! ([`StepLimits`](crate::core::world::StepLimits)) are CFL, `cfl` · 2r over the fastest speed
 //! (and over the speed of sound for WCSPH), and explicit viscosity, dt ≤ 0.1 (2r)²/ν;
@@ -195,14 +198,14 @@
 //!
 //! ```
 //! use bevy::prelude::*;
-//! use bevy_sph::{SphTimeStep, prelude::*};
+//! use bevy_sph::{TimeStepMode, prelude::*};
 //!
 //! let settings = SphSettings {
 //!     solver: SolverKind::Dfsph,
 //!     max_density_error_pct: 0.05,
 //!     particle_radius: 0.004,
 //!     kinematic_viscosity: 1.0e-3,
-//!     time_step: SphTimeStep::Cfl { cfl: 0.4, dt_min: 1.0e-5, dt_max: 2.0e-3 },
+//!     time_step: TimeStepMode::Cfl { cfl: 0.4, dt_min: 1.0e-5, dt_max: 2.0e-3 },
 //!     max_particles: 50_000,
 //!     ..default()
 //! };
@@ -225,7 +228,7 @@
 //!
 //! Pressure and gravity always act; everything else is opt-in, and what is not declared costs
 //! nothing (no pass over the particles, no buffer, no system). [`SphEffects`] lists the effects
-//! ([`SphEffect`], the `Reflect` mirror of the core's
+//! ([`EffectSpec`], the `Reflect` mirror of the core's
 //! [`EffectSpec`](crate::core::effects::EffectSpec)); declare them with
 //! [`SphPlugin::with_effect`] or edit the resource at run time: changes apply at the next fixed
 //! step, a list that does not validate is refused whole (the effects in force stay, the reason
@@ -238,11 +241,11 @@
 //! ```
 //! use bevy::prelude::*;
 //! use bevy_sph::core::effects::EffectKind;
-//! use bevy_sph::{SphEffect, SphViscosity, prelude::*};
+//! use bevy_sph::{EffectSpec, ViscosityModel, prelude::*};
 //!
 //! let plugin = SphPlugin::default()
-//!     .with_effect(SphEffect::Viscosity { model: SphViscosity::Standard, kinematic_viscosity: 1e-3 })
-//!     .with_effect(SphEffect::SurfaceTension { surface_tension: 0.0728, adhesion: 0.5 });
+//!     .with_effect(EffectSpec::Viscosity { model: ViscosityModel::Standard, kinematic_viscosity: 1e-3 })
+//!     .with_effect(EffectSpec::SurfaceTension { surface_tension: 0.0728, adhesion: 0.5 });
 //! let mut app = App::new();
 //! app.add_plugins((MinimalPlugins, plugin));
 //! app.update();
@@ -252,7 +255,7 @@
 //!
 //! // at run time: stronger adhesion, and no surface tension at all
 //! fn wetter(mut effects: ResMut<SphEffects>) {
-//!     effects.set(SphEffect::SurfaceTension { surface_tension: 0.0728, adhesion: 2.0 });
+//!     effects.set(EffectSpec::SurfaceTension { surface_tension: 0.0728, adhesion: 2.0 });
 //! }
 //! fn dry(mut effects: ResMut<SphEffects>, fluid: Res<FluidParticles>) {
 //!     effects.remove(EffectKind::SurfaceTension);
@@ -409,6 +412,7 @@ pub mod diagnostics;
 pub mod effects;
 pub mod emitter;
 pub mod fluid;
+pub mod gpu;
 mod plugin;
 #[cfg(feature = "render")]
 pub mod render;
@@ -417,23 +421,26 @@ pub mod settings;
 
 pub use clock::{Sph, SphTime};
 pub use collider::{
-    ColliderMotion, ColliderRepresentation, SphCollider, SphColliderBody, SphColliderHierarchy,
-    SphColliderHierarchyFailed, SphColliderShape, SphCollidersReady,
+    ColliderRepresentation, SphCollider, SphColliderBody, SphColliderHierarchy,
+    SphColliderHierarchyFailed, SphCollidersReady,
 };
 pub use diagnostics::SphDiagnosticsPlugin;
-pub use effects::{SphEffect, SphEffects};
+pub use effects::SphEffects;
 pub use emitter::{FluidEmitter, FluidKillVolume};
 pub use fluid::FluidParticles;
+pub use gpu::SphBackendStatus;
 pub use plugin::{SphPlugin, SphPlugins, SphSystems};
 #[cfg(feature = "render")]
 pub use render::{
     FluidRender, FluidRenderMode, FluidSurface, ParticleColorMode, SphRenderPlugin,
     SphRenderSettings,
 };
-pub use scene_file::{
-    LoadSphScene, SphSceneAsset, SphSceneError, SphSceneFailed, SphSceneFile, SphSceneLoaded,
+pub use scene_file::{LoadSphScene, SphSceneAsset, SphSceneFailed, SphSceneFile, SphSceneLoaded};
+pub use settings::{
+    Backend, KernelKind, SolverKind, SphGravity, SphSettings, TimeStepMode, ViscosityModel,
 };
-pub use settings::{SolverKind, SphGravity, SphKernel, SphSettings, SphTimeStep, SphViscosity};
+/// One opt-in effect and its parameters: the core's [`EffectSpec`](sph::effects::EffectSpec).
+pub use sph::effects::EffectSpec;
 
 /// The Bevy-free SPH core.
 pub use sph as core;
@@ -441,15 +448,18 @@ pub use sph as core;
 /// Everything a game needs.
 pub mod prelude {
     pub use crate::{
-        ColliderMotion, ColliderRepresentation, FluidEmitter, FluidKillVolume, FluidParticles,
+        ColliderRepresentation, EffectSpec, FluidEmitter, FluidKillVolume, FluidParticles,
         LoadSphScene, SolverKind, Sph, SphCollider, SphColliderHierarchy,
-        SphColliderHierarchyFailed, SphColliderShape, SphCollidersReady, SphEffect, SphEffects,
-        SphGravity, SphPlugin, SphPlugins, SphSceneAsset, SphSceneFailed, SphSceneLoaded,
-        SphSettings, SphSystems, SphTime,
+        SphColliderHierarchyFailed, SphCollidersReady, SphEffects, SphGravity, SphPlugin,
+        SphPlugins, SphSceneAsset, SphSceneFailed, SphSceneLoaded, SphSettings, SphSystems,
+        SphTime,
     };
     #[cfg(feature = "render")]
     pub use crate::{
         FluidRender, FluidRenderMode, FluidSurface, ParticleColorMode, SphRenderPlugin,
         SphRenderSettings,
     };
+    pub use sph::boundary::BoundaryMotion;
+    pub use sph::error::ValidationError;
+    pub use sph::shape::Shape;
 }

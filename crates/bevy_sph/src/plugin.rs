@@ -6,7 +6,7 @@ use crate::collider::{
     watch_hierarchy_loads,
 };
 use crate::diagnostics::SphDiagnosticsPlugin;
-use crate::effects::{SphEffect, SphEffects, apply_effects};
+use crate::effects::{SphEffects, apply_effects};
 use crate::emitter::{sync_emitters, sync_kill_volumes};
 use crate::fluid::FluidParticles;
 use crate::scene_file::{
@@ -17,6 +17,7 @@ use crate::settings::{SphGravity, SphSettings};
 use bevy::app::PluginGroupBuilder;
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
+use sph::effects::EffectSpec;
 
 /// The phases of a step of the fluid, chained in this order in the plugin's schedule
 /// ([`FixedUpdate`] unless [`SphPlugins::new`] names another).
@@ -27,7 +28,7 @@ use bevy::prelude::*;
 /// | `Prepare` | the clock `Time<Sph>` advances (or not, if paused); scene files ([`LoadSphScene`]) apply; changed [`SphSettings`], [`SphGravity`] and [`SphEffects`] apply; glTF collider hierarchies that failed to load are reported |
 /// | `SyncColliders` | [`SphCollider`](crate::SphCollider) entities → the core's boundary sets and analytic colliders, at their transforms *now* (their `Transform`s composed up the hierarchy, not last frame's `GlobalTransform`) |
 /// | `Emit` | [`FluidEmitter`](crate::FluidEmitter) and [`FluidKillVolume`](crate::FluidKillVolume) entities → the core's emitters and kill volumes |
-/// | `Step` | the core's step by the clock's delta (CFL substeps), if the clock advanced |
+/// | `Step` | the core's step by the clock's delta (CFL substeps), if the clock advanced, on the CPU or on the GPU ([`crate::gpu`]: Bevy's render device, [`SphSettings::backend`]) |
 /// | `Writeback` | statistics → Bevy diagnostics ([`SphDiagnosticsPlugin`]) |
 /// | `Last` | nothing of the plugin's: for a game's systems that read the step's result |
 ///
@@ -79,13 +80,23 @@ impl SphPlugin {
     /// Declares the effects the fluid runs (see [`SphEffects`]); they replace an
     /// [`SphEffects`] resource inserted before the plugin. Without this, and without such a
     /// resource, no effect runs.
-    pub fn with_effects(mut self, effects: impl IntoIterator<Item = impl Into<SphEffect>>) -> Self {
+    pub fn with_effects(
+        mut self,
+        effects: impl IntoIterator<Item = impl Into<EffectSpec>>,
+    ) -> Self {
         self.effects = Some(SphEffects::new(effects.into_iter().map(Into::into)));
         self
     }
 
-    /// Declares one more effect (replacing one of the same kind).
-    pub fn with_effect(mut self, effect: impl Into<SphEffect>) -> Self {
+    /// Declares no effects at all (the default is [`SphEffects::game_water`]).
+    pub fn without_effects(mut self) -> Self {
+        self.effects = Some(SphEffects::none());
+        self
+    }
+
+    /// Declares one more effect (replacing one of the same kind) beside the default ones or
+    /// those declared before.
+    pub fn with_effect(mut self, effect: impl Into<EffectSpec>) -> Self {
         self.effects
             .get_or_insert_with(SphEffects::default)
             .set(effect.into());
@@ -215,19 +226,43 @@ fn apply_settings(
     match result {
         Ok(()) => fluid.set_settings_error(None),
         Err(e) => {
-            let message = e.to_string();
-            if fluid.settings_error() != Some(message.as_str()) {
-                warn!("bevy_sph: settings refused: {message}");
+            if fluid.settings_error() != Some(&e) {
+                warn!("bevy_sph: settings refused: {e}");
             }
-            fluid.set_settings_error(Some(message));
+            fluid.set_settings_error(Some(e));
         }
     }
 }
 
-/// Advances the fluid by the clock's delta (run only when `Time<Sph>` advanced).
+/// Bevy's render device in the main world, when the app has one (feature `render`).
+#[cfg(feature = "render")]
+#[derive(bevy::ecs::system::SystemParam)]
+struct RenderDeviceParam<'w> {
+    device: Option<Res<'w, bevy::render::renderer::RenderDevice>>,
+    queue: Option<Res<'w, bevy::render::renderer::RenderQueue>>,
+    info: Option<Res<'w, bevy::render::renderer::RenderAdapterInfo>>,
+}
+
+/// Advances the fluid by the clock's delta (run only when `Time<Sph>` advanced) on the
+/// backend [`SphSettings::backend`] selects ([`crate::gpu`]).
+#[cfg(feature = "render")]
+fn step_fluid(clock: Res<Time<Sph>>, mut fluid: ResMut<FluidParticles>, render: RenderDeviceParam) {
+    let device = || {
+        crate::gpu::render_device(
+            render.device.as_deref(),
+            render.queue.as_deref(),
+            render.info.as_deref(),
+        )
+    };
+    fluid.advance_on_backend(device, clock.delta_secs());
+}
+
+/// Advances the fluid by the clock's delta (run only when `Time<Sph>` advanced); without the
+/// `render` feature there is no device, so `backend: gpu` reports that and runs on the CPU.
+#[cfg(not(feature = "render"))]
 fn step_fluid(clock: Res<Time<Sph>>, mut fluid: ResMut<FluidParticles>) {
-    let frame = fluid.world_mut().advance(clock.delta_secs());
-    fluid.set_last_frame(frame);
+    let device = || Err(crate::gpu::no_render_device());
+    fluid.advance_on_backend(device, clock.delta_secs());
 }
 
 /// All of bevy_sph's plugins, each running in the same schedule: [`SphPlugin`],
@@ -258,14 +293,21 @@ impl SphPlugins {
     }
 
     /// Declares the effects the fluid runs ([`SphPlugin::with_effects`]).
-    pub fn with_effects(self, effects: impl IntoIterator<Item = impl Into<SphEffect>>) -> Self {
+    pub fn with_effects(self, effects: impl IntoIterator<Item = impl Into<EffectSpec>>) -> Self {
         Self {
             plugin: self.plugin.with_effects(effects),
         }
     }
 
+    /// Declares no effects at all ([`SphPlugin::without_effects`]).
+    pub fn without_effects(self) -> Self {
+        Self {
+            plugin: self.plugin.without_effects(),
+        }
+    }
+
     /// Declares one more effect ([`SphPlugin::with_effect`]).
-    pub fn with_effect(self, effect: impl Into<SphEffect>) -> Self {
+    pub fn with_effect(self, effect: impl Into<EffectSpec>) -> Self {
         Self {
             plugin: self.plugin.with_effect(effect),
         }

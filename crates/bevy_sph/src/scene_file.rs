@@ -12,9 +12,9 @@ use crate::settings::{SphGravity, SphSettings};
 use bevy::asset::io::Reader;
 use bevy::asset::{AssetLoadError, AssetLoadFailedEvent, AssetLoader, LoadContext};
 use bevy::prelude::*;
+use sph::error::ValidationError;
 use sph::scene::Scene;
 use sph::world::FluidWorld;
-use std::fmt;
 
 /// A scene file: the core's [`Scene`] and the world built from it (built and checked when the
 /// file is loaded, off the main thread).
@@ -29,21 +29,20 @@ pub struct SphSceneAsset {
 }
 
 impl SphSceneAsset {
-    /// Parses RON scene text and builds its world; `path` names the file in errors.
-    pub fn from_ron(text: &str, path: &str) -> Result<Self, SphSceneError> {
-        let scene: Scene = ron::from_str(text).map_err(|e| SphSceneError {
-            path: path.into(),
-            field: ron_field(&e.code),
-            message: format!(
-                "line {}, column {}: {}",
-                e.span.start.line, e.span.start.col, e.code
-            ),
+    /// Parses RON scene text and builds its world; `path` is the error's file, the error's path
+    /// the field (`settings.particle_radius`, `boundaries[0].shape.radius`).
+    pub fn from_ron(text: &str, path: &str) -> Result<Self, ValidationError> {
+        let scene: Scene = ron::from_str(text).map_err(|e| {
+            ValidationError::new(
+                ron_field(&e.code).unwrap_or_default(),
+                format!(
+                    "line {}, column {}: {}",
+                    e.span.start.line, e.span.start.col, e.code
+                ),
+            )
+            .in_file(path)
         })?;
-        let world = scene.build().map_err(|e| SphSceneError {
-            path: path.into(),
-            field: Some(e.field),
-            message: e.message,
-        })?;
+        let world = scene.build().map_err(|e| e.in_file(path))?;
         Ok(Self {
             scene,
             world,
@@ -77,31 +76,6 @@ fn ron_field(e: &ron::Error) -> Option<String> {
     }
 }
 
-/// A scene file that was refused: the file, the field (a path such as
-/// `settings.particle_radius` or `boundaries[0].shape.radius`, when one is to blame) and why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SphSceneError {
-    /// The asset path of the file.
-    pub path: String,
-    /// The bad field, if the error is about one.
-    pub field: Option<String>,
-    /// What is wrong (for a syntax error: the line and column).
-    pub message: String,
-}
-
-impl fmt::Display for SphSceneError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.field {
-            Some(field) if !self.message.contains(field.as_str()) => {
-                write!(f, "{}: `{field}`: {}", self.path, self.message)
-            }
-            _ => write!(f, "{}: {}", self.path, self.message),
-        }
-    }
-}
-
-impl std::error::Error for SphSceneError {}
-
 /// Loads [`SphSceneAsset`]s from RON.
 #[derive(Default, TypePath)]
 pub struct SphSceneLoader;
@@ -109,20 +83,16 @@ pub struct SphSceneLoader;
 impl AssetLoader for SphSceneLoader {
     type Asset = SphSceneAsset;
     type Settings = ();
-    type Error = SphSceneError;
+    type Error = ValidationError;
 
     async fn load(
         &self,
         reader: &mut dyn Reader,
         _settings: &(),
         load_context: &mut LoadContext<'_>,
-    ) -> Result<SphSceneAsset, SphSceneError> {
+    ) -> Result<SphSceneAsset, ValidationError> {
         let path = load_context.path().to_string();
-        let refuse = |message: String| SphSceneError {
-            path: path.clone(),
-            field: None,
-            message,
-        };
+        let refuse = |reason: String| ValidationError::whole(reason).in_file(path.clone());
         let mut bytes = Vec::new();
         reader
             .read_to_end(&mut bytes)
@@ -158,7 +128,7 @@ pub struct SphSceneLoaded {
 #[derive(Message, Debug, Clone, PartialEq)]
 pub struct SphSceneFailed {
     /// What went wrong, naming the file and the field.
-    pub error: SphSceneError,
+    pub error: ValidationError,
 }
 
 /// The scene file last asked for with [`LoadSphScene`].
@@ -181,17 +151,13 @@ impl SphSceneFile {
 }
 
 /// The error of a failed load, as the loader reported it if it was ours.
-fn failure(event: &AssetLoadFailedEvent<SphSceneAsset>) -> SphSceneError {
+fn failure(event: &AssetLoadFailedEvent<SphSceneAsset>) -> ValidationError {
     if let AssetLoadError::AssetLoaderError(e) = &event.error
-        && let Some(ours) = e.error().downcast_ref::<SphSceneError>()
+        && let Some(ours) = e.error().downcast_ref::<ValidationError>()
     {
         return ours.clone();
     }
-    SphSceneError {
-        path: event.path.to_string(),
-        field: None,
-        message: event.error.to_string(),
-    }
+    ValidationError::whole(event.error.to_string()).in_file(event.path.to_string())
 }
 
 /// The resources a scene replaces, and the reports.
@@ -232,7 +198,7 @@ pub(crate) fn apply_scene_files(
     for event in failures.read().filter(|f| f.id == id) {
         let error = failure(event);
         error!("bevy_sph: scene file refused, the running scene stays: {error}");
-        targets.fluid.set_scene_error(Some(error.to_string()));
+        targets.fluid.set_scene_error(Some(error.clone()));
         targets.failed.write(SphSceneFailed { error });
     }
     if !file.pending {

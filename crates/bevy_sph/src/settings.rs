@@ -2,88 +2,24 @@
 //! and single step are the clock's, [`crate::clock`]).
 
 use bevy::prelude::*;
+use sph::error::ValidationError;
 use sph::guards::{DEFAULT_MAX_SEPARATION_SPEED, StepGuards};
-use sph::kernel::KernelKind;
-use sph::settings::{
-    Aabb, SettingsError, SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel,
-};
+use sph::settings::{Aabb, SimulationSettings, SolverSettings};
 
 /// Which pressure solver runs: the core's [`SolverKind`] (reflectable through the core's
 /// `bevy_reflect` feature).
 pub use sph::settings::SolverKind;
 
-/// Which smoothing kernel is used.
-#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum SphKernel {
-    /// Cubic B-spline.
-    #[default]
-    CubicSpline,
-    /// Wendland C2.
-    WendlandC2,
-    /// poly6 / spiky / viscosity (Müller 2003).
-    Muller2003,
-}
+/// Where the fluid is stepped: the core's [`Backend`] (`cpu`, `gpu` or `auto`; see
+/// [`crate::gpu`]).
+pub use sph::settings::Backend;
 
-/// How viscosity is modelled.
-#[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum SphViscosity {
-    /// None.
-    None,
-    /// The standard SPH form (SPlisHSPlasH's "Standard").
-    #[default]
-    Standard,
-    /// The report's Laplacian form (Müller 2003, eq. 9).
-    MullerLaplacian,
-}
-
-impl From<SphViscosity> for ViscosityModel {
-    fn from(v: SphViscosity) -> Self {
-        match v {
-            SphViscosity::None => ViscosityModel::None,
-            SphViscosity::Standard => ViscosityModel::Standard,
-            SphViscosity::MullerLaplacian => ViscosityModel::MullerLaplacian,
-        }
-    }
-}
-
-impl From<ViscosityModel> for SphViscosity {
-    fn from(v: ViscosityModel) -> Self {
-        match v {
-            ViscosityModel::None => SphViscosity::None,
-            ViscosityModel::Standard => SphViscosity::Standard,
-            ViscosityModel::MullerLaplacian => SphViscosity::MullerLaplacian,
-        }
-    }
-}
-
-/// How the step size inside a fixed step is chosen.
-#[derive(Reflect, Debug, Clone, Copy, PartialEq)]
-pub enum SphTimeStep {
-    /// Substeps of a fixed size (s).
-    Fixed {
-        /// Substep size (s).
-        dt: f32,
-    },
-    /// CFL-adaptive substeps that fill the fixed step.
-    Cfl {
-        /// Courant number.
-        cfl: f32,
-        /// Smallest substep (s).
-        dt_min: f32,
-        /// Largest substep (s).
-        dt_max: f32,
-    },
-}
-
-impl Default for SphTimeStep {
-    fn default() -> Self {
-        SphTimeStep::Cfl {
-            cfl: 0.4,
-            dt_min: 1.0e-5,
-            dt_max: 5.0e-3,
-        }
-    }
-}
+/// The smoothing kernel: the core's [`KernelKind`].
+pub use sph::kernel::KernelKind;
+/// How the substeps inside a fixed step are chosen: the core's [`TimeStepMode`].
+pub use sph::settings::TimeStepMode;
+/// How viscosity is modelled: the core's [`ViscosityModel`].
+pub use sph::settings::ViscosityModel;
 
 /// Everything that defines the fluid and its numerics, flat so an inspector can show it.
 ///
@@ -96,7 +32,7 @@ pub struct SphSettings {
     /// Pressure solver.
     pub solver: SolverKind,
     /// Smoothing kernel.
-    pub kernel: SphKernel,
+    pub kernel: KernelKind,
     /// Particle radius r (m); spacing 2r. Applies on reset.
     pub particle_radius: f32,
     /// Support radius h / r.
@@ -104,7 +40,7 @@ pub struct SphSettings {
     /// Rest density (kg/m³).
     pub rest_density: f32,
     /// Viscosity model.
-    pub viscosity: SphViscosity,
+    pub viscosity: ViscosityModel,
     /// Kinematic viscosity ν (m²/s).
     pub kinematic_viscosity: f32,
     /// Müller 2003: gas constant k (m²/s²).
@@ -130,7 +66,7 @@ pub struct SphSettings {
     /// DFSPH: warm start.
     pub warm_start: bool,
     /// Substep control.
-    pub time_step: SphTimeStep,
+    pub time_step: TimeStepMode,
     /// Most fluid particles (emitters stop at it).
     pub max_particles: usize,
     /// Particles leaving this box are removed.
@@ -143,6 +79,10 @@ pub struct SphSettings {
     /// `f32::INFINITY` turns it off. 10 m/s by default; a game that spawns fluid into a
     /// collider sets it to its own flow speed. See [`sph::guards`].
     pub max_separation_speed: f32,
+    /// Where the fluid is stepped: `Auto` (the default) takes the GPU on a hardware adapter
+    /// when the scene runs there, `Gpu` asks for it (and reports why not, in
+    /// [`crate::FluidParticles::backend_error`]), `Cpu` never uses it. See [`crate::gpu`].
+    pub backend: Backend,
 }
 
 impl Default for SphSettings {
@@ -178,33 +118,15 @@ impl SphSettings {
             support_factor: self.support_factor,
             rest_density: self.rest_density,
             kinematic_viscosity: self.kinematic_viscosity,
-            viscosity: match self.viscosity {
-                SphViscosity::None => ViscosityModel::None,
-                SphViscosity::Standard => ViscosityModel::Standard,
-                SphViscosity::MullerLaplacian => ViscosityModel::MullerLaplacian,
-            },
+            viscosity: self.viscosity,
             gravity,
-            kernel: match self.kernel {
-                SphKernel::CubicSpline => KernelKind::CubicSpline,
-                SphKernel::WendlandC2 => KernelKind::WendlandC2,
-                SphKernel::Muller2003 => KernelKind::Muller2003,
-            },
+            kernel: self.kernel,
             solver,
-            time_step: match self.time_step {
-                SphTimeStep::Fixed { dt } => TimeStepMode::Fixed { dt },
-                SphTimeStep::Cfl {
-                    cfl,
-                    dt_min,
-                    dt_max,
-                } => TimeStepMode::Cfl {
-                    cfl,
-                    dt_min,
-                    dt_max,
-                },
-            },
+            time_step: self.time_step,
             max_particles: self.max_particles,
             domain: Aabb::new(self.domain_min, self.domain_max),
             max_substeps: self.max_substeps,
+            backend: self.backend,
         }
     }
 
@@ -214,19 +136,11 @@ impl SphSettings {
         // overwrites its own (and sets the choice)
         let mut out = Self {
             solver: SolverKind::Dfsph,
-            kernel: match s.kernel {
-                KernelKind::CubicSpline => SphKernel::CubicSpline,
-                KernelKind::WendlandC2 => SphKernel::WendlandC2,
-                KernelKind::Muller2003 => SphKernel::Muller2003,
-            },
+            kernel: s.kernel,
             particle_radius: s.particle_radius,
             support_factor: s.support_factor,
             rest_density: s.rest_density,
-            viscosity: match s.viscosity {
-                ViscosityModel::None => SphViscosity::None,
-                ViscosityModel::Standard => SphViscosity::Standard,
-                ViscosityModel::MullerLaplacian => SphViscosity::MullerLaplacian,
-            },
+            viscosity: s.viscosity,
             kinematic_viscosity: s.kinematic_viscosity,
             // the solver fields are set by `absorb` below
             gas_constant: 0.0,
@@ -240,23 +154,13 @@ impl SphSettings {
             max_divergence_error_pct: 0.0,
             max_divergence_iterations: 0,
             warm_start: false,
-            time_step: match s.time_step {
-                TimeStepMode::Fixed { dt } => SphTimeStep::Fixed { dt },
-                TimeStepMode::Cfl {
-                    cfl,
-                    dt_min,
-                    dt_max,
-                } => SphTimeStep::Cfl {
-                    cfl,
-                    dt_min,
-                    dt_max,
-                },
-            },
+            time_step: s.time_step,
             max_particles: s.max_particles,
             domain_min: s.domain.min,
             domain_max: s.domain.max,
             max_substeps: s.max_substeps,
             max_separation_speed: DEFAULT_MAX_SEPARATION_SPEED,
+            backend: s.backend,
         };
         for solver in [
             SolverSettings::MULLER_DEFAULT,
@@ -329,7 +233,7 @@ impl SphSettings {
     }
 
     /// Checks these settings (with the given gravity) without applying them.
-    pub fn validate(&self, gravity: Vec3) -> Result<(), SettingsError> {
+    pub fn validate(&self, gravity: Vec3) -> Result<(), ValidationError> {
         self.to_core(gravity).validate()?;
         self.guards().validate("")
     }

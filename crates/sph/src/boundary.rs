@@ -20,6 +20,7 @@ use rayon::prelude::*;
 
 /// How a boundary set moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 pub enum BoundaryMotion {
     /// Never moves.
     #[default]

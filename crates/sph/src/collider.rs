@@ -20,7 +20,7 @@
 //!
 //! The world's up direction is +y.
 
-use std::fmt;
+use crate::error::ValidationError;
 
 use glam::{Mat3, Quat, Vec2, Vec3};
 use rayon::prelude::*;
@@ -101,28 +101,6 @@ pub enum ColliderMode {
         thickness: f32,
     },
 }
-
-/// Error returned by [`Collider::validate`].
-#[derive(Debug, Clone, PartialEq)]
-pub enum ColliderError {
-    /// A parameter is out of range.
-    Invalid {
-        /// Name of the offending field (for example `"radius"` or `"restitution"`).
-        field: &'static str,
-        /// Why the value was rejected.
-        reason: String,
-    },
-}
-
-impl fmt::Display for ColliderError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Invalid { field, reason } => write!(f, "invalid collider `{field}`: {reason}"),
-        }
-    }
-}
-
-impl std::error::Error for ColliderError {}
 
 /// An analytic collider with a pose, a velocity and contact coefficients.
 ///
@@ -352,13 +330,14 @@ impl Collider {
     ///
     /// # Errors
     ///
-    /// [`ColliderError::Invalid`] naming the first offending field.
-    pub fn validate(&self) -> Result<(), ColliderError> {
+    /// A [`ValidationError`] at the path of the first offending field (`shape.radius`,
+    /// `mode.thickness`, `friction`), as a scene file writes it.
+    pub fn validate(&self) -> Result<(), ValidationError> {
         match self.shape {
             ColliderShape::Plane { normal } => {
                 if !normal.is_finite() || normal.length_squared() <= f32::MIN_POSITIVE {
                     return Err(invalid(
-                        "normal",
+                        "shape.normal",
                         format!("must be finite and non-zero, got {normal}"),
                     ));
                 }
@@ -366,31 +345,31 @@ impl Collider {
             ColliderShape::Cuboid { half_extents } => {
                 if !half_extents.is_finite() || half_extents.min_element() <= 0.0 {
                     return Err(invalid(
-                        "half_extents",
+                        "shape.half_extents",
                         format!("must be finite and > 0, got {half_extents}"),
                     ));
                 }
             }
-            ColliderShape::Sphere { radius } => positive("radius", radius)?,
+            ColliderShape::Sphere { radius } => positive("shape.radius", radius)?,
             ColliderShape::Cylinder {
                 radius,
                 half_height,
             } => {
-                positive("radius", radius)?;
-                positive("half_height", half_height)?;
+                positive("shape.radius", radius)?;
+                positive("shape.half_height", half_height)?;
             }
             ColliderShape::Cup {
                 inner_radius,
                 inner_height,
                 wall_thickness,
             } => {
-                positive("inner_radius", inner_radius)?;
-                positive("inner_height", inner_height)?;
-                positive("wall_thickness", wall_thickness)?;
+                positive("shape.inner_radius", inner_radius)?;
+                positive("shape.inner_height", inner_height)?;
+                positive("shape.wall_thickness", wall_thickness)?;
             }
         }
         if let ColliderMode::Container { thickness } = self.mode {
-            positive("thickness", thickness)?;
+            positive("mode.thickness", thickness)?;
         }
         finite_vec("position", self.position)?;
         if !self.rotation.is_finite() || self.rotation.length_squared() <= f32::MIN_POSITIVE {
@@ -590,11 +569,11 @@ fn unit_coefficient(value: f32) -> f32 {
     }
 }
 
-fn invalid(field: &'static str, reason: String) -> ColliderError {
-    ColliderError::Invalid { field, reason }
+fn invalid(field: &'static str, reason: String) -> ValidationError {
+    ValidationError::new(field, reason)
 }
 
-fn positive(field: &'static str, value: f32) -> Result<(), ColliderError> {
+fn positive(field: &'static str, value: f32) -> Result<(), ValidationError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
@@ -605,7 +584,7 @@ fn positive(field: &'static str, value: f32) -> Result<(), ColliderError> {
     }
 }
 
-fn finite_vec(field: &'static str, value: Vec3) -> Result<(), ColliderError> {
+fn finite_vec(field: &'static str, value: Vec3) -> Result<(), ValidationError> {
     if value.is_finite() {
         Ok(())
     } else {
@@ -613,7 +592,7 @@ fn finite_vec(field: &'static str, value: Vec3) -> Result<(), ColliderError> {
     }
 }
 
-fn unit_interval(field: &'static str, value: f32) -> Result<(), ColliderError> {
+fn unit_interval(field: &'static str, value: f32) -> Result<(), ValidationError> {
     if value.is_finite() && (0.0..=1.0).contains(&value) {
         Ok(())
     } else {
@@ -1375,23 +1354,26 @@ mod tests {
             assert_eq!(collider.validate(), Ok(()), "{collider:?}");
         }
         let field = |c: Collider| match c.validate() {
-            Err(ColliderError::Invalid { field, .. }) => field,
-            Ok(()) => "ok",
+            Err(e) => e.path,
+            Ok(()) => "ok".to_string(),
         };
-        assert_eq!(field(Collider::sphere(Vec3::ZERO, -1.0)), "radius");
+        assert_eq!(field(Collider::sphere(Vec3::ZERO, -1.0)), "shape.radius");
         assert_eq!(
             field(Collider::cylinder(Vec3::ZERO, 1.0, 0.0)),
-            "half_height"
+            "shape.half_height"
         );
         assert_eq!(
             field(Collider::cup(Vec3::ZERO, 1.0, 1.0, f32::NAN)),
-            "wall_thickness"
+            "shape.wall_thickness"
         );
         assert_eq!(
             field(Collider::cuboid(Vec3::ZERO, Vec3::new(1.0, -1.0, 1.0))),
-            "half_extents"
+            "shape.half_extents"
         );
-        assert_eq!(field(Collider::plane(Vec3::ZERO, Vec3::ZERO)), "normal");
+        assert_eq!(
+            field(Collider::plane(Vec3::ZERO, Vec3::ZERO)),
+            "shape.normal"
+        );
         assert_eq!(
             field(Collider::sphere(Vec3::new(0.0, f32::NAN, 0.0), 1.0)),
             "position"
@@ -1401,7 +1383,7 @@ mod tests {
             "restitution"
         );
         assert_eq!(field(Collider::default().with_friction(-0.1)), "friction");
-        assert_eq!(field(Collider::default().container(0.0)), "thickness");
+        assert_eq!(field(Collider::default().container(0.0)), "mode.thickness");
         assert_eq!(
             field(Collider::default().with_rotation(Quat::from_xyzw(0.0, 0.0, 0.0, f32::NAN))),
             "rotation"

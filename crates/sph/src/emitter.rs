@@ -1,6 +1,7 @@
 //! Where particles come from and where they go: nozzle emitters, lattice fills, kill volumes.
 
-use crate::settings::{Aabb, SettingsError, check, positive};
+use crate::error::ValidationError;
+use crate::settings::{Aabb, check, positive};
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -41,7 +42,7 @@ impl Default for NozzleEmitter {
 
 impl NozzleEmitter {
     /// Checks the parameters; `field` prefixes the names in errors.
-    pub fn validate(&self, field: &str) -> Result<(), SettingsError> {
+    pub fn validate(&self, field: &str) -> Result<(), ValidationError> {
         check(
             self.position.is_finite(),
             &format!("{field}.position"),

@@ -53,7 +53,7 @@ impl Default for StepGuards {
 impl StepGuards {
     /// Checks the limits: `max_separation_speed` must be positive (infinity: off); the error
     /// names the field under `prefix` (e.g. `guards.`).
-    pub fn validate(&self, prefix: &str) -> Result<(), crate::settings::SettingsError> {
+    pub fn validate(&self, prefix: &str) -> Result<(), crate::error::ValidationError> {
         crate::settings::check(
             self.max_separation_speed > 0.0,
             &format!("{prefix}max_separation_speed"),

@@ -33,6 +33,7 @@ pub trait Kernel: Copy + Send + Sync {
 }
 
 /// Which kernel a simulation uses.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum KernelKind {
     /// Cubic B-spline (the default of SPlisHSPlasH and salva).

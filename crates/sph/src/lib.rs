@@ -10,6 +10,7 @@
 //! | kernels: cubic spline, Wendland C2, Müller 2003 set | [`kernel`] |
 //! | solvers: Müller 2003, WCSPH, DFSPH | [`solver`], [`settings::SolverSettings`] |
 //! | Akinci 2012 boundary particles, static and kinematic | [`boundary`], [`sampling`] |
+//! | solid geometry: one shape vocabulary (half extents, metres) | [`shape`] |
 //! | analytic colliders (plane, box, sphere, cylinder, cup) | [`collider`] |
 //! | emitters, lattice fills, kill volumes | [`emitter`] |
 //! | fixed and CFL-adaptive stepping | [`world::FluidWorld::advance`] |
@@ -17,6 +18,7 @@
 //! | per-step statistics | [`stats`] |
 //! | scene description (serde) | [`scene`] |
 //! | measured solver presets (game, balanced, accurate) | [`presets`] |
+//! | refused input: one error with the path of the bad value | [`error`] |
 //!
 //! ```
 //! use sph::prelude::*;
@@ -33,6 +35,7 @@ pub mod boundary;
 pub mod collider;
 pub mod effects;
 pub mod emitter;
+pub mod error;
 pub mod grid;
 pub mod guards;
 pub mod kernel;
@@ -42,6 +45,7 @@ pub mod presets;
 pub mod sampling;
 pub mod scene;
 pub mod settings;
+pub mod shape;
 pub mod solver;
 pub mod stats;
 pub mod viscosity;
@@ -53,12 +57,14 @@ pub mod prelude {
     pub use crate::collider::{Collider, ColliderMode, ColliderShape};
     pub use crate::effects::{EffectKind, EffectSpec};
     pub use crate::emitter::{FluidBlock, KillVolume, NozzleEmitter};
+    pub use crate::error::ValidationError;
     pub use crate::guards::StepGuards;
     pub use crate::kernel::KernelKind;
-    pub use crate::scene::{Scene, SceneError};
+    pub use crate::scene::Scene;
     pub use crate::settings::{
         Aabb, SimulationSettings, SolverKind, SolverSettings, TimeStepMode, ViscosityModel,
     };
+    pub use crate::shape::Shape;
     pub use crate::stats::{FrameStats, StepStats};
     pub use crate::world::FluidWorld;
     pub use glam::{Quat, Vec3};

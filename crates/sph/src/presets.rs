@@ -4,6 +4,7 @@
 //! [`MEASURED_JSON`] (a [`PresetsFile`] in JSON). An app offers them as *game*, *balanced* and
 //! *accurate*.
 
+use crate::error::ValidationError;
 use crate::settings::{SolverSettings, TimeStepMode};
 use serde::{Deserialize, Serialize};
 
@@ -54,18 +55,32 @@ pub struct PresetsFile {
 }
 
 impl PresetsFile {
-    /// Checks every preset's solver and step control; the error names the preset.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Reads and checks a presets file (JSON); a syntax error names its line and column, a
+    /// bad value its path (`presets[0].time_step.dt`).
+    pub fn from_json(json: &str) -> Result<Self, ValidationError> {
+        let file: Self = serde_json::from_str(json).map_err(|e| {
+            ValidationError::whole(format!("line {}, column {}: {e}", e.line(), e.column()))
+        })?;
+        file.validate()?;
+        Ok(file)
+    }
+
+    /// Checks every preset's solver, step control and particle radius; the error's path
+    /// names the preset by index and its reason by name.
+    pub fn validate(&self) -> Result<(), ValidationError> {
         for (i, p) in self.presets.iter().enumerate() {
-            p.solver
-                .validate()
-                .and_then(|()| p.time_step.validate())
-                .map_err(|e| format!("presets[{i}] ({}): {e}", p.name))?;
+            let at = |e: ValidationError| {
+                let mut e = e.within(&format!("presets[{i}]"));
+                e.reason = format!("{} (preset `{}`)", e.reason, p.name);
+                e
+            };
+            p.solver.validate().map_err(at)?;
+            p.time_step.validate().map_err(at)?;
             if !(p.particle_radius.is_finite() && p.particle_radius > 0.0) {
-                return Err(format!(
-                    "presets[{i}] ({}).particle_radius: must be a positive number (got {})",
-                    p.name, p.particle_radius
-                ));
+                return Err(at(ValidationError::new(
+                    "particle_radius",
+                    format!("must be a positive number (got {})", p.particle_radius),
+                )));
             }
         }
         Ok(())

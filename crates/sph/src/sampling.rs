@@ -17,6 +17,7 @@
 //! `ceil(L / spacing)` steps); features thinner than half a spacing collapse into a single layer of
 //! points instead of producing near-duplicate samples.
 
+use crate::error::ValidationError;
 use std::cmp::Ordering;
 use std::collections::HashMap;
 use std::f64::consts::PI as PI_F64;
@@ -76,6 +77,21 @@ impl fmt::Display for SamplingError {
 }
 
 impl std::error::Error for SamplingError {}
+
+/// A sampling error as the workspace's one input error: the path is the parameter
+/// (`spacing`, `radius`, `size.x`), the triangle (`triangles[i]`), or empty for a surface that
+/// needs too many points; the reason is the message. Callers that embed the shape in a larger
+/// input prefix the path ([`ValidationError::within`]).
+impl From<SamplingError> for ValidationError {
+    fn from(e: SamplingError) -> Self {
+        let path = match &e {
+            SamplingError::InvalidParameter { name, .. } => (*name).to_string(),
+            SamplingError::NonFiniteTriangle { index } => format!("triangles[{index}]"),
+            SamplingError::TooManyPoints { .. } => String::new(),
+        };
+        ValidationError::new(path, e.to_string())
+    }
+}
 
 /// Upper bound on points any sampler returns (estimate before allocating, refuse above it).
 pub const MAX_SAMPLES: u64 = 20_000_000;
@@ -1464,6 +1480,15 @@ mod tests {
         );
         let message = SamplingError::NonFiniteTriangle { index: 17 }.to_string();
         assert!(message.contains("17"), "{message}");
+        let e = ValidationError::from(SamplingError::NonFiniteTriangle { index: 17 });
+        assert_eq!(e.path, "triangles[17]");
+        let e = ValidationError::from(SamplingError::InvalidParameter {
+            name: "radius",
+            value: -1.0,
+        })
+        .within("shape");
+        assert_eq!(e.path, "shape.radius");
+        assert!(e.reason.contains("-1"), "{e}");
     }
 
     #[test]

@@ -25,146 +25,13 @@ use crate::boundary::{BoundaryMotion, BoundarySet, Pose};
 use crate::collider::Collider;
 use crate::effects::EffectSpec;
 use crate::emitter::{FluidBlock, KillVolume, NozzleEmitter};
+use crate::error::ValidationError;
 use crate::guards::StepGuards;
-use crate::sampling::{self, SamplingError};
-use crate::settings::{SettingsError, SimulationSettings};
+use crate::settings::SimulationSettings;
+use crate::shape::Shape;
 use crate::world::FluidWorld;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
-use std::fmt;
-
-/// A scene that was refused: the path of the bad field and why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneError {
-    /// Path of the field, e.g. `boundaries[0].shape.radius`.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl SceneError {
-    /// An error for `field`.
-    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            message: message.into(),
-        }
-    }
-
-    fn from_settings(prefix: &str, e: SettingsError) -> Self {
-        Self::new(format!("{prefix}{}", e.field), e.reason)
-    }
-}
-
-impl fmt::Display for SceneError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "`{}`: {}", self.field, self.message)
-    }
-}
-
-impl std::error::Error for SceneError {}
-
-/// Geometry that is turned into boundary particles.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum BoundaryShape {
-    /// A closed tank: particles on the inner walls of [min, max], `layers` thick.
-    BoxContainer {
-        /// Inner lower corner.
-        min: Vec3,
-        /// Inner upper corner.
-        max: Vec3,
-        /// Wall layers (1 or more).
-        #[serde(default = "one")]
-        layers: u32,
-    },
-    /// The surface of a solid box.
-    Box {
-        /// Lower corner.
-        min: Vec3,
-        /// Upper corner.
-        max: Vec3,
-    },
-    /// A sphere's surface.
-    Sphere {
-        /// Centre.
-        center: Vec3,
-        /// Radius.
-        radius: f32,
-    },
-    /// A closed cylinder, axis y.
-    Cylinder {
-        /// Centre.
-        center: Vec3,
-        /// Radius.
-        radius: f32,
-        /// Height.
-        height: f32,
-    },
-    /// An open cup, axis y; `base` is the centre of the inner floor.
-    Cup {
-        /// Centre of the inner floor.
-        base: Vec3,
-        /// Inner radius.
-        inner_radius: f32,
-        /// Inner height (floor to rim).
-        inner_height: f32,
-        /// Wall and bottom thickness.
-        wall_thickness: f32,
-    },
-    /// A triangle mesh in the set's local frame.
-    Mesh {
-        /// Vertex positions.
-        vertices: Vec<Vec3>,
-        /// Triangles as vertex indices.
-        triangles: Vec<[u32; 3]>,
-    },
-}
-
-fn one() -> u32 {
-    1
-}
-
-impl BoundaryShape {
-    /// Samples the shape at `spacing` (points in the set's local frame).
-    pub fn sample(&self, spacing: f32) -> Result<Vec<Vec3>, SamplingError> {
-        match self {
-            BoundaryShape::BoxContainer { min, max, layers } => {
-                sampling::box_container(*min, *max, spacing, *layers)
-            }
-            BoundaryShape::Box { min, max } => sampling::box_surface(*min, *max, spacing),
-            BoundaryShape::Sphere { center, radius } => {
-                sampling::sphere_surface(*center, *radius, spacing)
-            }
-            BoundaryShape::Cylinder {
-                center,
-                radius,
-                height,
-            } => sampling::cylinder_surface(*center, *radius, *height, spacing),
-            BoundaryShape::Cup {
-                base,
-                inner_radius,
-                inner_height,
-                wall_thickness,
-            } => sampling::cup(
-                *base,
-                *inner_radius,
-                *inner_height,
-                *wall_thickness,
-                spacing,
-            ),
-            BoundaryShape::Mesh {
-                vertices,
-                triangles,
-            } => {
-                let tris: Vec<[Vec3; 3]> = triangles
-                    .iter()
-                    .map(|t| t.map(|i| vertices.get(i as usize).copied().unwrap_or(Vec3::NAN)))
-                    .collect();
-                sampling::triangle_mesh(&tris, spacing)
-            }
-        }
-    }
-}
 
 /// A set of boundary particles in a scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -174,7 +41,7 @@ pub struct BoundarySpec {
     #[serde(default)]
     pub name: String,
     /// The geometry.
-    pub shape: BoundaryShape,
+    pub shape: Shape,
     /// Static or kinematic.
     #[serde(default)]
     pub motion: BoundaryMotion,
@@ -244,15 +111,11 @@ impl Default for Scene {
 impl Scene {
     /// Checks every part; the error names the first bad field. Sampling is not done here
     /// (see [`Scene::build`]), but its size is estimated and absurd sizes are refused.
-    pub fn validate(&self) -> Result<(), SceneError> {
-        self.settings
-            .validate()
-            .map_err(|e| SceneError::from_settings("settings.", e))?;
-        self.guards
-            .validate("guards.")
-            .map_err(|e| SceneError::from_settings("", e))?;
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        self.settings.validate().map_err(|e| e.within("settings"))?;
+        self.guards.validate("guards.")?;
         if !(self.duration.is_finite() && self.duration >= 0.0 && self.duration <= 1.0e5) {
-            return Err(SceneError::new(
+            return Err(ValidationError::new(
                 "duration",
                 format!("must be in [0, 100000] s (got {})", self.duration),
             ));
@@ -261,11 +124,9 @@ impl Scene {
         let mut total: u64 = 0;
         for (i, b) in self.fluid_blocks.iter().enumerate() {
             let field = format!("fluid_blocks[{i}]");
-            crate::settings::Aabb::new(b.min, b.max)
-                .validate(&field)
-                .map_err(|e| SceneError::from_settings("", e))?;
+            crate::settings::Aabb::new(b.min, b.max).validate(&field)?;
             if !b.velocity.is_finite() {
-                return Err(SceneError::new(
+                return Err(ValidationError::new(
                     format!("{field}.velocity"),
                     "must be finite",
                 ));
@@ -273,7 +134,7 @@ impl Scene {
             total = total.saturating_add(b.count(r));
         }
         if total > self.settings.max_particles as u64 {
-            return Err(SceneError::new(
+            return Err(ValidationError::new(
                 "fluid_blocks",
                 format!(
                     "would create {total} particles, more than settings.max_particles = {}",
@@ -284,16 +145,19 @@ impl Scene {
         for (i, b) in self.boundaries.iter().enumerate() {
             let field = format!("boundaries[{i}]");
             if !(b.pose.translation.is_finite() && b.pose.rotation.is_finite()) {
-                return Err(SceneError::new(format!("{field}.pose"), "must be finite"));
+                return Err(ValidationError::new(
+                    format!("{field}.pose"),
+                    "must be finite",
+                ));
             }
             if !b.linear_velocity.is_finite() {
-                return Err(SceneError::new(
+                return Err(ValidationError::new(
                     format!("{field}.linear_velocity"),
                     "must be finite",
                 ));
             }
             if !b.angular_velocity.is_finite() {
-                return Err(SceneError::new(
+                return Err(ValidationError::new(
                     format!("{field}.angular_velocity"),
                     "must be finite",
                 ));
@@ -301,57 +165,40 @@ impl Scene {
             if let Some(s) = b.spacing
                 && !(s.is_finite() && s >= 0.25 * r && s <= 4.0 * r)
             {
-                return Err(SceneError::new(
+                return Err(ValidationError::new(
                     format!("{field}.spacing"),
                     format!("must be between 0.5 r and 4 r (r = {r}; got {s})"),
                 ));
             }
-            if let BoundaryShape::Mesh {
-                vertices,
-                triangles,
-            } = &b.shape
-                && let Some(t) = triangles
-                    .iter()
-                    .position(|t| t.iter().any(|&k| k as usize >= vertices.len()))
-            {
-                return Err(SceneError::new(
-                    format!("{field}.shape.triangles[{t}]"),
-                    format!("refers to a vertex beyond the {} given", vertices.len()),
-                ));
-            }
+            b.shape
+                .validate()
+                .map_err(|e| e.within(&format!("{field}.shape")))?;
         }
         for (i, c) in self.colliders.iter().enumerate() {
-            c.validate().map_err(|e| {
-                let crate::collider::ColliderError::Invalid { field, .. } = &e;
-                SceneError::new(format!("colliders[{i}].{field}"), e.to_string())
-            })?;
+            c.validate()
+                .map_err(|e| e.within(&format!("colliders[{i}]")))?;
         }
         for (i, e) in self.emitters.iter().enumerate() {
-            e.validate(&format!("emitters[{i}]"))
-                .map_err(|e| SceneError::from_settings("", e))?;
+            e.validate(&format!("emitters[{i}]"))?;
         }
         for (i, k) in self.kill_volumes.iter().enumerate() {
-            k.region
-                .validate(&format!("kill_volumes[{i}].region"))
-                .map_err(|e| SceneError::from_settings("", e))?;
+            k.region.validate(&format!("kill_volumes[{i}].region"))?;
         }
-        crate::effects::validate_list(&self.effects, "effects")
-            .map_err(|e| SceneError::from_settings("", e))?;
+        crate::effects::validate_list(&self.effects, "effects")?;
         Ok(())
     }
 
     /// Validates the scene and builds the world: samples the boundaries, fills the blocks, adds
     /// colliders, emitters and kill volumes.
-    pub fn build(&self) -> Result<FluidWorld, SceneError> {
+    pub fn build(&self) -> Result<FluidWorld, ValidationError> {
         self.validate()?;
-        let mut world = FluidWorld::new(self.settings)
-            .map_err(|e| SceneError::from_settings("settings.", e))?;
+        let mut world = FluidWorld::new(self.settings).map_err(|e| e.within("settings"))?;
         let default_spacing = self.settings.spacing();
         for (i, b) in self.boundaries.iter().enumerate() {
             let points = b
                 .shape
                 .sample(b.spacing.unwrap_or(default_spacing))
-                .map_err(|e| SceneError::new(sampling_field(i, &e), e.to_string()))?;
+                .map_err(|e| sampling_error(i, e))?;
             let name = if b.name.is_empty() {
                 format!("boundary {i}")
             } else {
@@ -372,26 +219,20 @@ impl Scene {
             world.add_emitter(*e);
         }
         world.kill_volumes.extend(self.kill_volumes.iter().copied());
-        world
-            .set_effects(self.effects.clone())
-            .map_err(|e| SceneError::from_settings("", e))?;
+        world.set_effects(self.effects.clone())?;
         world.guards = self.guards;
         Ok(world)
     }
 }
 
-/// Path of the field a sampling error of boundary `i` is about: the shape's parameter, a
-/// triangle of a mesh, the boundary's spacing, or the shape as a whole (too many points).
-fn sampling_field(i: usize, e: &SamplingError) -> String {
-    match e {
-        SamplingError::InvalidParameter { name, .. } if *name == "spacing" => {
-            format!("boundaries[{i}].spacing")
-        }
-        SamplingError::InvalidParameter { name, .. } => format!("boundaries[{i}].shape.{name}"),
-        SamplingError::NonFiniteTriangle { index } => {
-            format!("boundaries[{i}].shape.triangles[{index}]")
-        }
-        SamplingError::TooManyPoints { .. } => format!("boundaries[{i}].shape"),
+/// A sampling error of boundary `i` at the path of the scene's field it is about: the shape's
+/// parameter, a triangle of a mesh, the boundary's spacing, or the shape as a whole (too many
+/// points).
+fn sampling_error(i: usize, e: ValidationError) -> ValidationError {
+    if e.path == "spacing" {
+        e.within(&format!("boundaries[{i}]"))
+    } else {
+        e.within(&format!("boundaries[{i}].shape"))
     }
 }
 
@@ -401,7 +242,7 @@ mod tests {
     use crate::settings::Aabb;
 
     fn field_of(scene: &Scene) -> String {
-        scene.validate().unwrap_err().field
+        scene.validate().unwrap_err().path
     }
 
     #[test]
@@ -448,7 +289,7 @@ mod tests {
         let mut s = Scene::default();
         s.boundaries.push(BoundarySpec {
             name: "bad mesh".into(),
-            shape: BoundaryShape::Mesh {
+            shape: Shape::Mesh {
                 vertices: vec![Vec3::ZERO, Vec3::X],
                 triangles: vec![[0, 1, 2]],
             },
@@ -477,7 +318,7 @@ mod tests {
             let scene: Scene =
                 ron::from_str(&format!("(guards: (max_separation_speed: {bad}))")).unwrap();
             let e = scene.validate().unwrap_err();
-            assert_eq!(e.field, "guards.max_separation_speed", "{bad}: {e}");
+            assert_eq!(e.path, "guards.max_separation_speed", "{bad}: {e}");
         }
     }
 
@@ -486,10 +327,7 @@ mod tests {
         let mut s = Scene::default();
         s.boundaries.push(BoundarySpec {
             name: String::new(),
-            shape: BoundaryShape::Sphere {
-                center: Vec3::ZERO,
-                radius: -1.0,
-            },
+            shape: Shape::Sphere { radius: -1.0 },
             motion: BoundaryMotion::Static,
             pose: Pose::default(),
             linear_velocity: Vec3::ZERO,
@@ -497,8 +335,8 @@ mod tests {
             spacing: None,
         });
         let e = s.build().unwrap_err();
-        assert_eq!(e.field, "boundaries[0].shape.radius");
-        assert!(e.message.contains("radius"), "{e}");
+        assert_eq!(e.path, "boundaries[0].shape.radius");
+        assert!(e.reason.contains("-1"), "{e}");
     }
 
     #[test]
@@ -513,8 +351,7 @@ mod tests {
         };
         s.boundaries.push(BoundarySpec {
             name: "cup".into(),
-            shape: BoundaryShape::Cup {
-                base: Vec3::ZERO,
+            shape: Shape::Cup {
                 inner_radius: 0.08,
                 inner_height: 0.15,
                 wall_thickness: 0.02,

@@ -1,49 +1,23 @@
 //! Simulation settings: the numbers a user tunes, with validation that names the bad field.
 
+use crate::error::ValidationError;
 use crate::kernel::KernelKind;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 
-/// A setting that was refused, with the field's name and why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SettingsError {
-    /// Dotted path of the field, e.g. `solver.max_density_error_pct`.
-    pub field: String,
-    /// What is wrong with it.
-    pub reason: String,
-}
-
-impl fmt::Display for SettingsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "`{}`: {}", self.field, self.reason)
-    }
-}
-
-impl std::error::Error for SettingsError {}
-
-impl SettingsError {
-    /// An error about `field` (a dotted path as the user wrote it), saying what is wrong.
-    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            reason: reason.into(),
-        }
-    }
-}
-
-pub(crate) fn check(ok: bool, field: &str, reason: impl Into<String>) -> Result<(), SettingsError> {
+pub(crate) fn check(
+    ok: bool,
+    field: &str,
+    reason: impl Into<String>,
+) -> Result<(), ValidationError> {
     if ok {
         Ok(())
     } else {
-        Err(SettingsError {
-            field: field.to_string(),
-            reason: reason.into(),
-        })
+        Err(ValidationError::new(field, reason))
     }
 }
 
-pub(crate) fn positive(value: f32, field: &str) -> Result<(), SettingsError> {
+pub(crate) fn positive(value: f32, field: &str) -> Result<(), ValidationError> {
     check(
         value.is_finite() && value > 0.0,
         field,
@@ -124,13 +98,80 @@ impl std::fmt::Display for SolverKind {
 }
 
 impl std::str::FromStr for SolverKind {
-    type Err = SettingsError;
+    type Err = ValidationError;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         SolverKind::parse(s).ok_or_else(|| {
-            SettingsError::new(
+            ValidationError::new(
                 "solver",
                 format!("unknown solver {s:?} (muller2003, wcsph or dfsph)"),
+            )
+        })
+    }
+}
+
+/// Where a scene is stepped: the one switch between the two executors of a scene, the CPU
+/// world ([`crate::world::FluidWorld`], the reference) and the GPU world (the `sph_gpu`
+/// crate). The CPU world itself ignores it; the hosts (the `sph` CLI, the Bevy plugin, the
+/// app) read it and choose.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default, Serialize, Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
+pub enum Backend {
+    /// The CPU (rayon threads).
+    #[serde(alias = "Cpu", alias = "CPU")]
+    Cpu,
+    /// The GPU (wgpu compute shaders); a host fails, or falls back to the CPU saying why, when
+    /// there is no usable adapter or the scene asks for something the GPU does not implement.
+    #[serde(alias = "Gpu", alias = "GPU")]
+    Gpu,
+    /// The GPU when the adapter is a real one (not a software driver such as lavapipe) and
+    /// every effect of the scene is implemented there, otherwise the CPU.
+    #[default]
+    #[serde(alias = "Auto", alias = "AUTO")]
+    Auto,
+}
+
+impl Backend {
+    /// All three choices.
+    pub const ALL: [Backend; 3] = [Backend::Cpu, Backend::Gpu, Backend::Auto];
+
+    /// Short name, as in scene files, options and JSON output: "cpu", "gpu" or "auto".
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+            Backend::Auto => "auto",
+        }
+    }
+
+    /// Reads a backend name, case-insensitive: `cpu`, `gpu` or `auto`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name.trim().to_lowercase().as_str() {
+            "cpu" => Some(Backend::Cpu),
+            "gpu" => Some(Backend::Gpu),
+            "auto" => Some(Backend::Auto),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = ValidationError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Backend::parse(s).ok_or_else(|| {
+            ValidationError::new(
+                "backend",
+                format!("unknown backend {s:?} (cpu, gpu or auto)"),
             )
         })
     }
@@ -240,7 +281,7 @@ impl SolverSettings {
     }
 
     /// Checks the parameters.
-    pub fn validate(&self) -> Result<(), SettingsError> {
+    pub fn validate(&self) -> Result<(), ValidationError> {
         match *self {
             SolverSettings::Muller2003 { gas_constant, .. } => {
                 positive(gas_constant, "solver.gas_constant")
@@ -287,6 +328,7 @@ impl SolverSettings {
 }
 
 /// How viscosity is modelled.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum ViscosityModel {
     /// No viscosity.
@@ -300,6 +342,7 @@ pub enum ViscosityModel {
 }
 
 /// How the step size is chosen.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum TimeStepMode {
     /// Every substep has this size (s). If a particle would move more than its diameter in a
@@ -321,9 +364,20 @@ pub enum TimeStepMode {
     },
 }
 
+impl Default for TimeStepMode {
+    /// CFL-adaptive: λ = 0.4, steps in [10 µs, 5 ms].
+    fn default() -> Self {
+        TimeStepMode::Cfl {
+            cfl: 0.4,
+            dt_min: 1.0e-5,
+            dt_max: 5.0e-3,
+        }
+    }
+}
+
 impl TimeStepMode {
     /// Checks the parameters.
-    pub fn validate(&self) -> Result<(), SettingsError> {
+    pub fn validate(&self) -> Result<(), ValidationError> {
         match *self {
             TimeStepMode::Fixed { dt } => {
                 positive(dt, "time_step.dt")?;
@@ -384,7 +438,7 @@ impl Aabb {
     }
 
     /// Checks that the corners are finite and ordered.
-    pub fn validate(&self, field: &str) -> Result<(), SettingsError> {
+    pub fn validate(&self, field: &str) -> Result<(), ValidationError> {
         check(
             self.min.is_finite() && self.max.is_finite(),
             field,
@@ -430,6 +484,9 @@ pub struct SimulationSettings {
     /// Most substeps in one call of `advance` (protects the frame rate; excess time is dropped
     /// and reported).
     pub max_substeps: u32,
+    /// Where the hosts step the scene ([`Backend`]; `auto` by default). The CPU world ignores
+    /// it.
+    pub backend: Backend,
 }
 
 /// The largest particle budget accepted (memory guard).
@@ -446,14 +503,11 @@ impl Default for SimulationSettings {
             gravity: Vec3::new(0.0, -9.81, 0.0),
             kernel: KernelKind::CubicSpline,
             solver: SolverSettings::DFSPH_DEFAULT,
-            time_step: TimeStepMode::Cfl {
-                cfl: 0.4,
-                dt_min: 1.0e-5,
-                dt_max: 5.0e-3,
-            },
+            time_step: TimeStepMode::default(),
             max_particles: 100_000,
             domain: Aabb::new(Vec3::splat(-100.0), Vec3::splat(100.0)),
             max_substeps: 64,
+            backend: Backend::Auto,
         }
     }
 }
@@ -480,7 +534,7 @@ impl SimulationSettings {
     }
 
     /// Checks every field; the error names the first bad one.
-    pub fn validate(&self) -> Result<(), SettingsError> {
+    pub fn validate(&self) -> Result<(), ValidationError> {
         positive(self.particle_radius, "particle_radius")?;
         check(
             (1.0e-4..=10.0).contains(&self.particle_radius),
@@ -536,16 +590,38 @@ mod tests {
     use super::*;
 
     #[test]
+    fn backend_names_parse_and_serialise_lowercase() {
+        for b in Backend::ALL {
+            assert_eq!(b.name().parse::<Backend>().unwrap(), b);
+            assert_eq!(b.to_string(), b.name());
+        }
+        assert_eq!(Backend::parse(" GPU "), Some(Backend::Gpu));
+        let e = "cuda".parse::<Backend>().unwrap_err();
+        assert!(
+            e.to_string().contains("cuda") && e.to_string().contains("backend"),
+            "{e}"
+        );
+        assert_eq!(SimulationSettings::default().backend, Backend::Auto);
+        let s: SimulationSettings = ron::from_str("(backend: gpu)").unwrap();
+        assert_eq!(s.backend, Backend::Gpu);
+        let s: SimulationSettings = serde_json::from_str(r#"{"backend": "cpu"}"#).unwrap();
+        assert_eq!(s.backend, Backend::Cpu);
+        let json = serde_json::to_string(&SimulationSettings::default()).unwrap();
+        assert!(json.contains(r#""backend":"auto""#), "{json}");
+        assert!(ron::from_str::<SimulationSettings>("(backend: tpu)").is_err());
+    }
+
+    #[test]
     fn defaults_are_valid_and_bad_fields_are_named() {
         assert!(SimulationSettings::default().validate().is_ok());
         let mut s = SimulationSettings {
             particle_radius: -1.0,
             ..Default::default()
         };
-        assert_eq!(s.validate().unwrap_err().field, "particle_radius");
+        assert_eq!(s.validate().unwrap_err().path, "particle_radius");
         s.particle_radius = 0.02;
         s.rest_density = f32::NAN;
-        assert_eq!(s.validate().unwrap_err().field, "rest_density");
+        assert_eq!(s.validate().unwrap_err().path, "rest_density");
         s.rest_density = 1000.0;
         s.solver = SolverSettings::Dfsph {
             max_density_error_pct: 0.1,
@@ -556,9 +632,9 @@ mod tests {
             max_divergence_iterations: 10,
             warm_start: true,
         };
-        assert_eq!(s.validate().unwrap_err().field, "solver.min_iterations");
+        assert_eq!(s.validate().unwrap_err().path, "solver.min_iterations");
         s.solver = SolverSettings::DFSPH_DEFAULT;
         s.max_particles = 1_000_000_000;
-        assert_eq!(s.validate().unwrap_err().field, "max_particles");
+        assert_eq!(s.validate().unwrap_err().path, "max_particles");
     }
 }

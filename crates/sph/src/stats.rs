@@ -23,6 +23,10 @@ pub struct PhaseTimes {
     /// that did not run.
     #[serde(default)]
     pub effect_ms: [f64; EFFECT_KINDS],
+    /// Wall time of the program's custom forces together (see
+    /// [`crate::effects::custom`]), also a part of `non_pressure_ms`.
+    #[serde(default)]
+    pub custom_ms: f64,
 }
 
 impl PhaseTimes {
@@ -47,6 +51,7 @@ impl PhaseTimes {
         for (a, b) in self.effect_ms.iter_mut().zip(&o.effect_ms) {
             *a += b;
         }
+        self.custom_ms += o.custom_ms;
     }
 
     /// Wall time of effect `kind` (ms).

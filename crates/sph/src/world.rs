@@ -4,12 +4,13 @@ use crate::boundary::{Boundaries, BoundaryId, BoundarySet};
 use crate::collider::{Collider, resolve_particles};
 use crate::effects::{Effect, EffectContext, EffectKind, EffectSpec, Effects, ExplicitViscosity};
 use crate::emitter::{EmitterState, FluidBlock, KillVolume, NozzleEmitter};
+use crate::error::ValidationError;
 use crate::grid::CellGrid;
 use crate::guards::{StepGuards, limit_separation, snapshot};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, MullerKernels, WendlandC2};
 use crate::neighbors::{DensityFields, NeighborLists};
 use crate::particles::Particles;
-use crate::settings::{SettingsError, SimulationSettings, TimeStepMode, check};
+use crate::settings::{SimulationSettings, TimeStepMode, check};
 use crate::solver::{Fields, PressureSolver, Solver, StepContext};
 use crate::stats::{FrameStats, SOFT_MACH, StepStats};
 use glam::Vec3;
@@ -57,7 +58,7 @@ pub struct FluidWorld {
 
 impl FluidWorld {
     /// An empty world with these settings.
-    pub fn new(settings: SimulationSettings) -> Result<Self, SettingsError> {
+    pub fn new(settings: SimulationSettings) -> Result<Self, ValidationError> {
         settings.validate()?;
         Ok(Self {
             solver: Solver::from_settings(&settings.solver),
@@ -90,7 +91,7 @@ impl FluidWorld {
     /// Replaces the settings. Invalid settings are refused and the old ones stay. The particle
     /// radius and support factor fix the particles' mass: changing them needs a fresh world
     /// (unless there are no particles yet).
-    pub fn set_settings(&mut self, settings: SimulationSettings) -> Result<(), SettingsError> {
+    pub fn set_settings(&mut self, settings: SimulationSettings) -> Result<(), ValidationError> {
         settings.validate()?;
         if !self.particles.is_empty() {
             check(
@@ -294,7 +295,7 @@ impl FluidWorld {
     /// Declares an effect (see [`crate::effects`]); it runs from the next step. Refused, with
     /// nothing changed, if its parameters are invalid, its kind is already declared, or it is
     /// a second bulk viscosity. A bulk viscosity effect replaces the settings' `viscosity`.
-    pub fn add_effect(&mut self, effect: EffectSpec) -> Result<(), SettingsError> {
+    pub fn add_effect(&mut self, effect: EffectSpec) -> Result<(), ValidationError> {
         let mut specs = self.effects.specs().to_vec();
         specs.push(effect);
         self.effects.set(specs)
@@ -302,7 +303,7 @@ impl FluidWorld {
 
     /// Replaces the declared effects (validated as a list; on error the old ones stay).
     /// Effects whose parameters did not change keep their buffers.
-    pub fn set_effects(&mut self, effects: Vec<EffectSpec>) -> Result<(), SettingsError> {
+    pub fn set_effects(&mut self, effects: Vec<EffectSpec>) -> Result<(), ValidationError> {
         self.effects.set(effects)
     }
 
@@ -315,6 +316,31 @@ impl FluidWorld {
             .set(specs)
             .expect("a valid list stays valid without one of its entries");
         Some(removed)
+    }
+
+    /// Adds a force of the program's own (see [`crate::effects::custom`]); it runs from the
+    /// next step with the acceleration effects. Refused if it has no name or the name is
+    /// taken.
+    pub fn add_custom_force(
+        &mut self,
+        force: impl crate::effects::custom::CustomForce,
+    ) -> Result<(), ValidationError> {
+        self.effects.add_custom(force)
+    }
+
+    /// Removes the custom force of this name; true if there was one.
+    pub fn remove_custom_force(&mut self, name: &str) -> bool {
+        self.effects.remove_custom(name)
+    }
+
+    /// The custom forces' names and their wall time in the last step (ms).
+    pub fn custom_forces(&self) -> Vec<(String, f64)> {
+        self.effects.custom()
+    }
+
+    /// True if a custom force is added (the GPU backend refuses such a world by name).
+    pub fn effects_have_custom_forces(&self) -> bool {
+        self.effects.has_custom()
     }
 
     /// The declared effects, in order.

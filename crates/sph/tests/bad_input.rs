@@ -5,7 +5,7 @@
 use sph::boundary::{BoundaryMotion, Pose};
 use sph::prelude::*;
 use sph::sampling::{self, MAX_SAMPLES, SamplingError};
-use sph::scene::{BoundaryShape, BoundarySpec};
+use sph::scene::BoundarySpec;
 use sph_test_support::rng::{self, Rng};
 
 /// A small valid scene with one of everything that has numbers in it.
@@ -22,12 +22,12 @@ fn base_scene() -> Scene {
         }],
         boundaries: vec![BoundarySpec {
             name: "ball".into(),
-            shape: BoundaryShape::Sphere {
-                center: Vec3::new(0.5, 0.5, 0.5),
-                radius: 0.1,
-            },
+            shape: Shape::Sphere { radius: 0.1 },
             motion: BoundaryMotion::Static,
-            pose: Pose::default(),
+            pose: Pose {
+                translation: Vec3::new(0.5, 0.5, 0.5),
+                ..Pose::default()
+            },
             linear_velocity: Vec3::ZERO,
             angular_velocity: Vec3::ZERO,
             spacing: None,
@@ -95,19 +95,14 @@ fn numeric_fields() -> Vec<(&'static str, Setter)> {
             s.boundaries[0].spacing = Some(v)
         }),
         ("boundaries[0].shape.radius", |s, v| {
-            if let BoundaryShape::Sphere { radius, .. } = &mut s.boundaries[0].shape {
+            if let Shape::Sphere { radius } = &mut s.boundaries[0].shape {
                 *radius = v;
-            }
-        }),
-        ("boundaries[0].shape.center", |s, v| {
-            if let BoundaryShape::Sphere { center, .. } = &mut s.boundaries[0].shape {
-                center.x = v;
             }
         }),
         ("colliders[0].position", |s, v| {
             s.colliders[0].position.y = v
         }),
-        ("colliders[0].radius", |s, v| {
+        ("colliders[0].shape.radius", |s, v| {
             s.colliders[0].shape = ColliderShape::Sphere { radius: v };
         }),
         ("colliders[0].restitution", |s, v| {
@@ -127,7 +122,7 @@ fn numeric_fields() -> Vec<(&'static str, Setter)> {
 }
 
 /// Validates and, if valid, builds the scene (sampling included).
-fn check(scene: &Scene) -> Result<(), SceneError> {
+fn check(scene: &Scene) -> Result<(), ValidationError> {
     scene.validate()?;
     scene.build().map(|_| ())
 }
@@ -149,7 +144,7 @@ fn a_non_finite_number_anywhere_is_refused_with_its_field() {
             let mut scene = base_scene();
             set(&mut scene, bad);
             let e = check(&scene).expect_err(path);
-            assert_eq!(e.field, path, "{bad} in {path}: {e}");
+            assert_eq!(e.path, path, "{bad} in {path}: {e}");
         }
     }
 }
@@ -192,7 +187,7 @@ fn absurd_values_are_refused_with_their_field() {
         (
             "boundaries[0].shape.radius",
             |s, v| {
-                if let BoundaryShape::Sphere { radius, .. } = &mut s.boundaries[0].shape {
+                if let Shape::Sphere { radius } = &mut s.boundaries[0].shape {
                     *radius = v;
                 }
             },
@@ -202,14 +197,14 @@ fn absurd_values_are_refused_with_their_field() {
         (
             "boundaries[0].shape",
             |s, v| {
-                if let BoundaryShape::Sphere { radius, .. } = &mut s.boundaries[0].shape {
+                if let Shape::Sphere { radius } = &mut s.boundaries[0].shape {
                     *radius = v;
                 }
             },
             1000.0,
         ),
         (
-            "colliders[0].radius",
+            "colliders[0].shape.radius",
             |s, v| {
                 s.colliders[0].shape = ColliderShape::Sphere { radius: v };
             },
@@ -227,16 +222,16 @@ fn absurd_values_are_refused_with_their_field() {
         let mut scene = base_scene();
         set(&mut scene, value);
         let e = check(&scene).expect_err(path);
-        assert_eq!(e.field, path, "{value} in {path}: {e}");
+        assert_eq!(e.path, path, "{value} in {path}: {e}");
     }
     // a billion fluid particles
     let mut scene = base_scene();
     scene.fluid_blocks[0].max = Vec3::splat(40.0);
-    assert_eq!(check(&scene).unwrap_err().field, "fluid_blocks");
+    assert_eq!(check(&scene).unwrap_err().path, "fluid_blocks");
     // a particle budget of a billion
     let mut scene = base_scene();
     scene.settings.max_particles = 1_000_000_000;
-    assert_eq!(check(&scene).unwrap_err().field, "settings.max_particles");
+    assert_eq!(check(&scene).unwrap_err().path, "settings.max_particles");
 }
 
 #[test]
@@ -249,10 +244,10 @@ fn malformed_files_name_the_field_or_the_position() {
     assert!(e.line() == 1 && e.column() > 0, "{e}");
     // RON can spell NaN: parsing succeeds and validation names the field
     let scene: Scene = ron::from_str("(settings: (rest_density: NaN))").expect("parses");
-    assert_eq!(scene.validate().unwrap_err().field, "settings.rest_density");
+    assert_eq!(scene.validate().unwrap_err().path, "settings.rest_density");
     let scene: Scene =
         ron::from_str("(fluid_blocks: [(min: (0, 0, 0), max: (1, inf, 1))])").expect("parses");
-    assert_eq!(scene.validate().unwrap_err().field, "fluid_blocks[0]");
+    assert_eq!(scene.validate().unwrap_err().path, "fluid_blocks[0]");
 }
 
 /// The text of the base scene in RON.
@@ -281,9 +276,9 @@ fn any_number_in_any_field_is_accepted_or_named() {
             // (too many particles in all blocks together)
             let root = path.split(['.', '[']).next().unwrap_or(path);
             assert!(
-                e.field.starts_with(root),
+                e.path.starts_with(root),
                 "{value} in {path} gave an error about {}: {e}",
-                e.field
+                e.path
             );
         }
     });

@@ -7,6 +7,7 @@ use serde_json::{Value, json};
 use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::emitter::lattice;
 use sph::prelude::*;
+use sph::settings::MAX_PARTICLE_BUDGET;
 use std::time::Instant;
 
 /// The dam-break spec shipped with the repository (a copy of the peers' `scene.json`).
@@ -61,6 +62,89 @@ impl DamBreakSpec {
         serde_json::from_str(text).map_err(|e| format!("dam-break spec: {e}"))
     }
 
+    /// Checks what the spec says in its own terms (the tank, the lattice, the duration); the
+    /// error names the spec's field. The settings it makes are checked by the core in
+    /// [`DamBreakSpec::settings`], which names the spec's field too.
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        let finite = |name: &str, v: [f32; 3]| {
+            if v.iter().all(|c| c.is_finite()) {
+                Ok(())
+            } else {
+                Err(ValidationError::new(
+                    name,
+                    format!("must be three finite numbers (got {v:?})"),
+                ))
+            }
+        };
+        finite("tank_min", self.tank_min)?;
+        finite("tank_max", self.tank_max)?;
+        finite("fluid_first", self.fluid_first)?;
+        finite("gravity", self.gravity)?;
+        if (0..3).any(|k| self.tank_max[k] <= self.tank_min[k]) {
+            return Err(ValidationError::new(
+                "tank_max",
+                format!(
+                    "must be above tank_min {:?} on every axis (got {:?})",
+                    self.tank_min, self.tank_max
+                ),
+            ));
+        }
+        if self.fluid_counts.contains(&0) {
+            return Err(ValidationError::new(
+                "fluid_counts",
+                format!(
+                    "needs at least one particle per axis (got {:?})",
+                    self.fluid_counts
+                ),
+            ));
+        }
+        let total = self.particle_count();
+        if total > MAX_PARTICLE_BUDGET as u64 {
+            return Err(ValidationError::new(
+                "fluid_counts",
+                format!(
+                    "{:?} makes {total} particles, more than the {MAX_PARTICLE_BUDGET} one world \
+                     holds",
+                    self.fluid_counts
+                ),
+            ));
+        }
+        if !(self.t_end.is_finite() && self.t_end > 0.0 && self.t_end <= 1.0e4) {
+            return Err(ValidationError::new(
+                "t_end",
+                format!("must be in (0, 10000] s (got {})", self.t_end),
+            ));
+        }
+        let spacing = 2.0 * self.particle_radius;
+        if spacing.is_finite() && spacing > 0.0 {
+            for k in 0..3 {
+                let last = self.fluid_first[k] + (self.fluid_counts[k] - 1) as f32 * spacing;
+                if self.fluid_first[k] < self.tank_min[k] || last > self.tank_max[k] {
+                    let axis = ["x", "y", "z"][k];
+                    return Err(ValidationError::new(
+                        "fluid_first",
+                        format!(
+                            "the lattice spans {axis} = {} … {last} m, outside the tank's {} … {} \
+                             (fluid_counts {:?} at spacing 2 particle_radius = {spacing} m)",
+                            self.fluid_first[k],
+                            self.tank_min[k],
+                            self.tank_max[k],
+                            self.fluid_counts
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Particles of the lattice (`fluid_counts` multiplied, without overflow).
+    pub fn particle_count(&self) -> u64 {
+        self.fluid_counts
+            .iter()
+            .fold(1u64, |n, &c| n.saturating_mul(c as u64))
+    }
+
     /// Settings for `method` ("DFSPH", "WCSPH" or "MULLER2003").
     pub fn settings(&self, method: &str) -> Result<SimulationSettings, String> {
         let kind = SolverKind::parse(method)
@@ -93,11 +177,15 @@ impl DamBreakSpec {
             kernel: KernelKind::CubicSpline,
             solver,
             time_step: TimeStepMode::Fixed { dt: self.dt },
-            max_particles: self.fluid_counts.iter().map(|&c| c as usize).product(),
+            max_particles: self.particle_count().min(MAX_PARTICLE_BUDGET as u64) as usize,
             domain: Aabb::new(tank_min - Vec3::splat(1.0), tank_max + Vec3::splat(1.0)),
             max_substeps: 1000,
+            // the runner's `--backend` chooses the executor
+            backend: sph::settings::Backend::Auto,
         };
-        s.validate().map_err(|e| e.to_string())?;
+        self.validate()
+            .and_then(|()| s.validate().map_err(|e| e.renamed(spec_field)))
+            .map_err(|e| format!("dam-break spec: {e}"))?;
         Ok(s)
     }
 
@@ -123,6 +211,26 @@ impl DamBreakSpec {
         world.add_particles(fluid.into_iter().map(|p| (p, Vec3::ZERO)));
         Ok(world)
     }
+}
+
+/// The spec's field that sets a core setting (by the setting's path), so that a refused
+/// setting is named as the spec writes it.
+fn spec_field(core_path: &str) -> Option<&'static str> {
+    Some(match core_path {
+        "support_factor" => "support_radius_factor",
+        "rest_density" => "density0",
+        "time_step.dt" | "time_step" => "dt",
+        "max_particles" => "fluid_counts",
+        "domain" => "tank_min",
+        "solver.max_density_error_pct" => "pressure_max_error_percent",
+        "solver.min_iterations" => "pressure_min_iterations",
+        "solver.max_iterations" => "pressure_max_iterations",
+        "solver.max_divergence_error_pct" => "divergence_max_error_percent",
+        "solver.max_divergence_iterations" => "divergence_max_iterations",
+        "solver.stiffness" => "wcsph_stiffness",
+        "solver.exponent" => "wcsph_exponent",
+        _ => return None,
+    })
 }
 
 /// 99th-percentile x of the fluid (the front) and its centroid, as the peers report them.
@@ -154,11 +262,27 @@ pub struct RunOptions {
     pub t_end: Option<f32>,
     /// Print progress to stderr every this many steps (0 = never).
     pub progress_every: usize,
+    /// Where the run steps (`--backend`; the JSON line names the backend and the adapter).
+    pub backend: sph::settings::Backend,
 }
 
 /// Runs the dam break and returns the peers' JSON line.
 pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
-    let mut world = spec.build(&opts.method)?;
+    if let Some(dt) = opts.dt
+        && !(dt.is_finite() && dt > 0.0 && dt <= 0.1)
+    {
+        return Err(format!("--dt: must be in (0, 0.1] s (got {dt})"));
+    }
+    if let Some(t) = opts.t_end
+        && !(t.is_finite() && t > 0.0 && t <= 1.0e4)
+    {
+        return Err(format!("--t-end: must be in (0, 10000] s (got {t})"));
+    }
+    let (mut world, choice) =
+        crate::executor::Executor::new(opts.backend, spec.build(&opts.method)?)?;
+    if opts.progress_every > 0 {
+        eprintln!("backend: {choice}");
+    }
     let dt = opts.dt.unwrap_or(spec.dt);
     let t_end = opts.t_end.unwrap_or(spec.t_end) as f64;
     let nsteps = ((t_end / dt as f64) - 1e-6).ceil().max(1.0) as usize;
@@ -175,7 +299,7 @@ pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
     let mut phases = sph::stats::PhaseTimes::default();
     for s in 0..nsteps {
         let t0 = Instant::now();
-        let st = world.step(dt);
+        let st = world.step(dt)?;
         step_ms.push(t0.elapsed().as_secs_f64() * 1e3);
         if s > 0 {
             phases.accumulate(&st.times);
@@ -188,7 +312,7 @@ pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
         for tp in [0.25f64, 0.5] {
             let key = format!("t={tp}");
             if !probes.contains_key(&key) && t_now >= tp - 1e-6 {
-                probes.insert(key, probe(world.positions()));
+                probes.insert(key, probe(&world.positions()?));
             }
         }
         if opts.progress_every > 0 && (s + 1) % opts.progress_every == 0 {
@@ -218,9 +342,9 @@ pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
         }
         _ => None,
     };
-    probes.insert("final".into(), probe(world.positions()));
-    let escaped = world
-        .positions()
+    let positions = world.positions()?;
+    probes.insert("final".into(), probe(&positions));
+    let escaped = positions
         .iter()
         .filter(|p| p.cmplt(tank_lo).any() || p.cmpgt(tank_hi).any())
         .count();
@@ -231,7 +355,7 @@ pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
         .product::<usize>()
         - world.len();
     let max_speed = world
-        .velocities()
+        .velocities()?
         .iter()
         .map(|v| v.length())
         .fold(0.0f32, f32::max);
@@ -243,14 +367,17 @@ pub fn run(spec: &DamBreakSpec, opts: &RunOptions) -> Result<Value, String> {
     let per = |x: f64| r4(x / timed_n);
     Ok(json!({
         "engine": "bevy_sph",
+        "backend": choice.backend.name(),
+        "adapter": choice.adapter,
+        "backend_reason": choice.reason,
         "version": env!("CARGO_PKG_VERSION"),
         "scene": spec.name,
         "method": opts.method.to_ascii_uppercase(),
         "boundary_handling": "Akinci2012 boundary particles, 1 layer at spacing 2r",
         "viscosity": format!("Standard nu={}", spec.kinematic_viscosity),
         "fluid_particles": world.len() + lost,
-        "boundary_particles": world.boundaries.particle_count(),
-        "particle_mass": world.settings().particle_mass(),
+        "boundary_particles": world.world().boundaries.particle_count(),
+        "particle_mass": world.world().settings().particle_mass(),
         "dt": (dt as f64 * 1e9).round() / 1e9,
         "steps": nsteps,
         "sim_time_s": (nsteps as f64 * dt as f64 * 1e6).round() / 1e6,

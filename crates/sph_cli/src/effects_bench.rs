@@ -157,6 +157,12 @@ fn configs() -> Vec<Config> {
         one("VorticityConfinement", vorticity),
         one("BoundaryFriction", friction),
         Config {
+            name: "game water (the plugin's default)",
+            viscosity: none,
+            effects: EffectSpec::GAME_WATER.to_vec(),
+            max_separation_speed: guard,
+        },
+        Config {
             name: "all on (implicit viscosity)",
             viscosity: none,
             effects: vec![implicit(0.01), xsph, tension, vorticity, friction],

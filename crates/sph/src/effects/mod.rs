@@ -22,8 +22,13 @@
 //! and the acceleration array is not touched. Each effect's wall time is recorded under its
 //! kind in [`PhaseTimes::effect_ms`](crate::stats::PhaseTimes::effect_ms), and only effects
 //! that ran are timed.
+//!
+//! **A program's own forces** ([`custom::CustomForce`], added with
+//! [`FluidWorld::add_custom_force`](crate::world::FluidWorld::add_custom_force)) run beside
+//! the acceleration effects and are timed the same way, under their own names.
 
 pub mod boundary_friction;
+pub mod custom;
 pub mod implicit_viscosity;
 pub mod spec;
 pub mod surface_tension;
@@ -52,6 +57,7 @@ use std::time::Instant;
 pub const EFFECT_KINDS: usize = 6;
 
 /// The kinds of effect, one per module.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum EffectKind {
     /// Explicit viscosity (also the settings' `viscosity`).
@@ -294,11 +300,13 @@ impl Effect for ActiveEffect {
     }
 }
 
-/// The effects of a world: the declared specs and the effects that run for the active ones.
+/// The effects of a world: the declared specs, the effects that run for the active ones, and
+/// the program's custom forces.
 #[derive(Debug, Clone, Default)]
 pub struct Effects {
     specs: Vec<EffectSpec>,
     running: Vec<(EffectSpec, ActiveEffect)>,
+    custom: Vec<custom::CustomSlot>,
 }
 
 impl Effects {
@@ -314,7 +322,7 @@ impl Effects {
 
     /// Replaces the list (validated first; on error nothing changes). Effects whose spec did
     /// not change keep their buffers.
-    pub fn set(&mut self, specs: Vec<EffectSpec>) -> Result<(), crate::settings::SettingsError> {
+    pub fn set(&mut self, specs: Vec<EffectSpec>) -> Result<(), crate::error::ValidationError> {
         validate_list(&specs, "effects")?;
         let mut old = std::mem::take(&mut self.running);
         for spec in specs.iter().filter(|s| s.is_active()) {
@@ -343,11 +351,43 @@ impl Effects {
         self.running().map(Effect::memory_bytes).sum()
     }
 
-    /// Smallest step bound of the explicit effects (s), infinite if none.
+    /// Smallest step bound of the explicit effects and custom forces (s), infinite if none.
     pub fn step_limit(&self, spacing: f32) -> f32 {
         self.running()
             .map(|e| e.step_limit(spacing))
+            .chain(self.custom.iter().map(|c| c.step_limit(spacing)))
             .fold(f32::INFINITY, f32::min)
+    }
+
+    /// Adds a custom force; refused if it has no name or its name is taken.
+    pub fn add_custom(
+        &mut self,
+        force: impl custom::CustomForce,
+    ) -> Result<(), crate::error::ValidationError> {
+        let slot = custom::CustomSlot::new(force, &self.custom)?;
+        self.custom.push(slot);
+        Ok(())
+    }
+
+    /// Removes the custom force of this name; true if there was one.
+    pub fn remove_custom(&mut self, name: &str) -> bool {
+        let before = self.custom.len();
+        self.custom.retain(|c| c.name != name);
+        self.custom.len() != before
+    }
+
+    /// The custom forces' names and their wall time in the last step (ms), in the order they
+    /// were added.
+    pub fn custom(&self) -> Vec<(String, f64)> {
+        self.custom
+            .iter()
+            .map(|c| (c.name.clone(), c.last_ms))
+            .collect()
+    }
+
+    /// True if a custom force is added.
+    pub fn has_custom(&self) -> bool {
+        !self.custom.is_empty()
     }
 
     /// Runs the non-pressure part of a step: gravity, `base` (the settings' viscosity, if it
@@ -362,7 +402,8 @@ impl Effects {
         stats: &mut StepStats,
     ) {
         let dt = ctx.dt;
-        let accelerating = base.is_some() || self.running().any(Effect::accelerates);
+        let accelerating =
+            base.is_some() || self.running().any(Effect::accelerates) || !self.custom.is_empty();
         if accelerating {
             acceleration
                 .par_iter_mut()
@@ -377,6 +418,24 @@ impl Effects {
                 let t = Instant::now();
                 e.accelerate(ctx, velocity, acceleration);
                 stats.times.effect_ms[e.kind().index()] += ms_since(t);
+            }
+            if !self.custom.is_empty() {
+                let state = custom::ForceState {
+                    dt,
+                    rest_density: ctx.rest_density,
+                    volume: ctx.volume,
+                    position: ctx.position,
+                    velocity,
+                    density: ctx.density,
+                    neighbors: ctx.neighbors,
+                    boundary: ctx.boundary,
+                };
+                for c in &mut self.custom {
+                    let t = Instant::now();
+                    c.accelerate(&state, acceleration);
+                    c.last_ms = ms_since(t);
+                    stats.times.custom_ms += c.last_ms;
+                }
             }
             velocity
                 .par_iter_mut()

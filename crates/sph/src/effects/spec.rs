@@ -2,7 +2,8 @@
 //! the bad field.
 
 use super::EffectKind;
-use crate::settings::{SettingsError, ViscosityModel, check};
+use crate::error::ValidationError;
+use crate::settings::{ViscosityModel, check};
 use serde::{Deserialize, Serialize};
 
 fn default_tolerance() -> f32 {
@@ -36,6 +37,7 @@ fn default_max_iterations() -> u32 {
 /// [`SimulationSettings::viscosity`](crate::settings::SimulationSettings::viscosity) and
 /// `kinematic_viscosity` (which are shorthand for a `Viscosity` effect, kept so that older
 /// scenes and the plugin's settings work unchanged).
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum EffectSpec {
@@ -99,7 +101,7 @@ pub enum EffectSpec {
 /// The largest viscosity accepted (m²/s): far beyond honey (≈ 10⁻² m²/s) and pitch.
 pub const MAX_KINEMATIC_VISCOSITY: f32 = 1.0e4;
 
-fn non_negative(value: f32, field: &str, max: f32) -> Result<(), SettingsError> {
+fn non_negative(value: f32, field: &str, max: f32) -> Result<(), ValidationError> {
     check(
         value.is_finite() && (0.0..=max).contains(&value),
         field,
@@ -108,6 +110,27 @@ fn non_negative(value: f32, field: &str, max: f32) -> Result<(), SettingsError> 
 }
 
 impl EffectSpec {
+    /// Water at game scale: what the Bevy plugin declares when a game declares nothing, so that
+    /// poured water holds together, pools and wets what it touches instead of breaking into
+    /// beads that slide away. Explicit viscosity ν = 10⁻³ m²/s (its step bound
+    /// 0.1 (2r)²/ν is 2.5 ms at r = 2.5 mm and 58 ms at r = 12 mm, above the CFL step of a
+    /// pour), water's surface tension σ = 0.0728 N/m with adhesion 0.5 (Akinci et al. 2013),
+    /// and wall friction ν_b = ν (the same step bound). A scene trims it by declaring its own
+    /// list; the measured cost is in `docs/effects.md` ("game water").
+    pub const GAME_WATER: [EffectSpec; 3] = [
+        EffectSpec::Viscosity {
+            model: ViscosityModel::Standard,
+            kinematic_viscosity: 1.0e-3,
+        },
+        EffectSpec::SurfaceTension {
+            surface_tension: 0.0728,
+            adhesion: 0.5,
+        },
+        EffectSpec::BoundaryFriction {
+            kinematic_viscosity: 1.0e-3,
+        },
+    ];
+
     /// The effect of `kind` with parameters that make it run at water-like strength: what an
     /// inspector offers when the effect is added (ν = 10⁻² m²/s for the viscosities, XSPH
     /// 0.05, σ = 0.0728 N/m with adhesion 0.5, vorticity 0.05 m/s, wall friction 5·10⁻³ m²/s).
@@ -205,7 +228,7 @@ impl EffectSpec {
 
     /// Checks the parameters; `field` is the path of this effect (e.g. `effects[2]`), and
     /// the error names the bad parameter under it (e.g. `effects[2].factor`).
-    pub fn validate(&self, field: &str) -> Result<(), SettingsError> {
+    pub fn validate(&self, field: &str) -> Result<(), ValidationError> {
         let f = |name: &str| format!("{field}.{name}");
         match *self {
             EffectSpec::Viscosity {
@@ -274,30 +297,30 @@ impl EffectSpec {
 
 /// Checks a whole list: every effect, no kind twice, at most one bulk viscosity. `prefix` is
 /// the list's path (e.g. `effects`); errors name `effects[i]` or a field under it.
-pub fn validate_list(effects: &[EffectSpec], prefix: &str) -> Result<(), SettingsError> {
+pub fn validate_list(effects: &[EffectSpec], prefix: &str) -> Result<(), ValidationError> {
     for (i, e) in effects.iter().enumerate() {
         let field = format!("{prefix}[{i}]");
         e.validate(&field)?;
         let kind = e.kind();
         if let Some(first) = effects[..i].iter().position(|o| o.kind() == kind) {
-            return Err(SettingsError {
+            return Err(ValidationError::new(
                 field,
-                reason: format!("{} is already declared at {prefix}[{first}]", kind.name()),
-            });
+                format!("{} is already declared at {prefix}[{first}]", kind.name()),
+            ));
         }
         if kind.is_bulk_viscosity()
             && let Some(first) = effects[..i]
                 .iter()
                 .position(|o| o.kind().is_bulk_viscosity())
         {
-            return Err(SettingsError {
+            return Err(ValidationError::new(
                 field,
-                reason: format!(
+                format!(
                     "{} and {} (at {prefix}[{first}]) would both apply bulk viscosity: keep one",
                     kind.name(),
                     effects[first].kind().name()
                 ),
-            });
+            ));
         }
     }
     Ok(())
@@ -346,6 +369,12 @@ mod tests {
     }
 
     #[test]
+    fn game_water_is_a_valid_list_of_active_effects() {
+        validate_list(&EffectSpec::GAME_WATER, "effects").unwrap();
+        assert!(EffectSpec::GAME_WATER.iter().all(|e| e.is_active()));
+    }
+
+    #[test]
     fn typical_effects_are_valid_and_on_and_switched_off_ones_are_off() {
         for kind in EffectKind::ALL {
             let on = EffectSpec::typical(kind);
@@ -372,7 +401,7 @@ mod tests {
             }
             .validate()
             .unwrap_err()
-            .field
+            .path
         };
         assert_eq!(
             field(vec![
