@@ -1,10 +1,11 @@
 //! The command line: `teapot [--scene teapot|box] [--render surface|particles]
 //! [--scene-file PATH] [--particles N]
-//! [--solver S] [--screenshot PATH --frames N] [--record DIR [--frames N]]
+//! [--solver S] [--backend cpu|gpu|auto] [--screenshot PATH --frames N] [--record DIR [--frames N]]
+//! [--warmup-seconds S]
 //! [--headless [--seconds S]]`.
 
 use crate::scenes::SceneKind;
-use bevy_sph::{FluidRenderMode, SolverKind};
+use bevy_sph::{Backend, FluidRenderMode, SolverKind};
 use std::fmt;
 use std::path::PathBuf;
 
@@ -19,6 +20,8 @@ pub struct Options {
     pub particles: Option<usize>,
     /// Pressure solver instead of the scene's.
     pub solver: Option<SolverKind>,
+    /// Where the fluid is stepped instead of the scene's choice (`--backend cpu|gpu|auto`).
+    pub backend: Option<Backend>,
     /// A scene file (RON, as `assets/scenes/*.ron`) whose fluid, settings and effects replace
     /// the scene's.
     pub scene_file: Option<PathBuf>,
@@ -28,6 +31,9 @@ pub struct Options {
     pub record: Option<PathBuf>,
     /// Frames to render before the screenshot, or to record (then exit).
     pub frames: Option<u32>,
+    /// Simulated seconds run as fast as the machine allows, once the scene is ready, before
+    /// a capture's first counted frame.
+    pub warmup_seconds: Option<f64>,
     /// Run the scene without a window or GPU, print one JSON line of measurements, exit.
     pub headless: bool,
     /// Simulated seconds of a headless run.
@@ -41,10 +47,12 @@ impl Default for Options {
             render: FluidRenderMode::Surface,
             particles: None,
             solver: None,
+            backend: None,
             scene_file: None,
             screenshot: None,
             record: None,
             frames: None,
+            warmup_seconds: None,
             headless: false,
             seconds: None,
         }
@@ -75,14 +83,20 @@ OPTIONS:
                             V switches)
     --particles <N>         particle budget (teapot default 8000)
     --solver <S>            muller2003 | wcsph | dfsph (default: the scene's)
+    --backend <B>           cpu | gpu | auto: where the fluid is stepped (default auto: the
+                            GPU on a hardware adapter when the scene runs there; gpu that
+                            cannot run says why and continues on the CPU)
     --scene-file <PATH>     a scene file (RON) whose fluid, settings and effects replace the
                             scene's (checked first: a bad file exits with code 2)
     --screenshot <PATH>     render --frames frames (default 240), save a PNG, exit
     --record <DIR>          save every frame as DIR/frame_00000.png… (with --frames: then exit)
     --frames <N>            frames to render before the screenshot / to record
-    --headless              no window, no GPU: run the scene, print one JSON line of what it
-                            cost (particles, substeps, ms per substep, wall s per simulated s,
-                            density error, step guards), exit
+    --warmup-seconds <S>    with --screenshot or --record: first simulate S seconds in large
+                            steps (30 fixed steps per frame) once the scene is ready, then
+                            count the frames (e.g. the cup filled before the shot)
+    --headless              no window: run the scene, print one JSON line of what it cost
+                            (backend and adapter, particles, substeps, ms per substep, wall s
+                            per simulated s, density error, step guards), exit
     --seconds <S>           simulated seconds of a headless run (default 15)
     -h, --help              this text
 
@@ -154,6 +168,14 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError
                     ))
                 })?);
             }
+            "--backend" => {
+                let v = value("--backend")?;
+                o.backend = Some(Backend::parse(&v).ok_or_else(|| {
+                    CliError::Invalid(format!(
+                        "--backend: unknown backend {v:?} (cpu, gpu or auto)"
+                    ))
+                })?);
+            }
             "--scene-file" => o.scene_file = Some(PathBuf::from(value("--scene-file")?)),
             "--screenshot" => o.screenshot = Some(PathBuf::from(value("--screenshot")?)),
             "--record" => o.record = Some(PathBuf::from(value("--record")?)),
@@ -166,6 +188,19 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError
                     return Err(CliError::Invalid("--frames: must be at least 1".into()));
                 }
                 o.frames = Some(n);
+            }
+            "--warmup-seconds" => {
+                let v = value("--warmup-seconds")?;
+                let t: f64 = v
+                    .parse()
+                    .ok()
+                    .filter(|t: &f64| t.is_finite() && *t >= 0.0 && *t <= 3600.0)
+                    .ok_or_else(|| {
+                        CliError::Invalid(format!(
+                            "--warmup-seconds: {v:?} is not a number of seconds in [0, 3600]"
+                        ))
+                    })?;
+                o.warmup_seconds = Some(t);
             }
             "--headless" => o.headless = true,
             "--seconds" => {
@@ -189,6 +224,11 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Options, CliError
     if o.headless && o.is_capture() {
         return Err(CliError::Invalid(
             "--headless draws nothing: --screenshot and --record need the window".into(),
+        ));
+    }
+    if o.warmup_seconds.is_some() && !o.is_capture() {
+        return Err(CliError::Invalid(
+            "--warmup-seconds comes before a capture: give --screenshot or --record".into(),
         ));
     }
     if o.seconds.is_some() && !o.headless {
@@ -234,6 +274,9 @@ mod tests {
         assert_eq!(o.solver, Some(SolverKind::Muller2003));
         let o = parse(args("--scene-file assets/scenes/honey.ron")).unwrap();
         assert_eq!(o.scene_file, Some(PathBuf::from("assets/scenes/honey.ron")));
+        let o = parse(args("--headless --backend GPU")).unwrap();
+        assert_eq!(o.backend, Some(Backend::Gpu));
+        assert_eq!(Options::default().backend, None);
         let o = parse(args("--headless --seconds 2.5 --scene box")).unwrap();
         assert!(o.headless && !o.is_capture());
         assert_eq!((o.seconds, o.scene), (Some(2.5), SceneKind::Box));
@@ -242,6 +285,8 @@ mod tests {
             FluidRenderMode::Particles
         );
         assert_eq!(Options::default().render, FluidRenderMode::Surface);
+        let o = parse(args("--screenshot a.png --warmup-seconds 8 --frames 2")).unwrap();
+        assert_eq!((o.warmup_seconds, o.frames), (Some(8.0), Some(2)));
     }
 
     #[test]
@@ -253,6 +298,7 @@ mod tests {
             ("--particles 0", "--particles"),
             ("--particles 999999999999", "out of range"),
             ("--solver pcisph", "--solver"),
+            ("--backend cuda", "--backend"),
             ("--frames 0", "--frames"),
             ("--frames", "needs a value"),
             ("--scene-file", "needs a value"),
@@ -261,6 +307,9 @@ mod tests {
             ("--seconds 3", "--headless"),
             ("--headless --seconds -1", "--seconds"),
             ("--headless --seconds NaN", "--seconds"),
+            ("--warmup-seconds 5", "--screenshot"),
+            ("--screenshot a.png --warmup-seconds -2", "--warmup-seconds"),
+            ("--record out --warmup-seconds inf", "--warmup-seconds"),
         ] {
             match parse(args(line)) {
                 Err(CliError::Invalid(m)) => assert!(m.contains(needle), "{line}: {m}"),

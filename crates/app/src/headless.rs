@@ -51,8 +51,15 @@ pub struct GuardCounts {
 pub struct HeadlessReport {
     /// The scene (`teapot`, `box`, or the scene file's path).
     pub scene: String,
-    /// The backend that stepped the fluid.
+    /// The backend that stepped the fluid at the end (`cpu` or `gpu`).
     pub backend: &'static str,
+    /// The adapter the GPU backend ran on, or was passed over (none: no device looked at).
+    pub adapter: Option<String>,
+    /// Why this backend (`--backend`, the adapter, the scene's effects).
+    pub backend_reason: String,
+    /// Why the GPU backend was refused or stopped, if it was (the run then continued on the
+    /// CPU).
+    pub backend_error: Option<String>,
     /// The solver.
     pub solver: &'static str,
     /// Worker threads of the CPU backend.
@@ -143,6 +150,7 @@ pub fn headless_app(options: &Options) -> App {
         overrides: SceneOverrides {
             particles: options.particles,
             solver: options.solver,
+            backend: options.backend,
             scene_file: options
                 .scene_file
                 .as_ref()
@@ -157,16 +165,43 @@ pub fn headless_app(options: &Options) -> App {
             .run_if(bevy_sph::clock::sph_clock_advanced)
             .in_set(SphSystems::Last),
     );
+    // no window and no renderer: unless asked for the CPU, a device of its own for the GPU
+    // backend, as Bevy's render resources (without one the plugin says why and runs on the CPU)
+    if options.backend != Some(bevy_sph::Backend::Cpu) {
+        insert_headless_device(&mut app);
+    }
     app.finish();
     app.cleanup();
     app
+}
+
+/// Inserts `RenderDevice`, `RenderQueue` and `RenderAdapterInfo` made from a headless wgpu
+/// device, where one can be made (the GPU backend runs on them as on a windowed app's).
+fn insert_headless_device(app: &mut App) {
+    use bevy::render::renderer::{RenderAdapterInfo, RenderDevice, RenderQueue, WgpuWrapper};
+    match bevy_sph::gpu::sph_gpu::GpuContext::headless() {
+        Ok(ctx) => {
+            app.insert_resource(RenderDevice::from(ctx.device().clone()))
+                .insert_resource(RenderQueue(std::sync::Arc::new(WgpuWrapper::new(
+                    ctx.queue().clone(),
+                ))))
+                .insert_resource(RenderAdapterInfo(WgpuWrapper::new(
+                    ctx.adapter_info().clone(),
+                )));
+        }
+        Err(e) => warn!("teapot --headless: no GPU device ({e})"),
+    }
 }
 
 /// True once everything the scene builds from assets is in the fluid: no collider hierarchy
 /// waiting for its glTF, every boundary collider sampled, the teapot's emitter attached, and
 /// a scene file (if any) applied.
 pub fn scene_ready(app: &mut App, kind: SceneKind) -> bool {
-    let world = app.world_mut();
+    scene_ready_in(app.world_mut(), kind)
+}
+
+/// [`scene_ready`] on a world (for a system of the windowed app).
+pub fn scene_ready_in(world: &mut World, kind: SceneKind) -> bool {
     let waiting = world
         .query_filtered::<(), With<SphColliderHierarchy>>()
         .iter(world)
@@ -248,7 +283,10 @@ pub fn run(options: &Options, seconds: f64) -> Result<HeadlessReport, HeadlessEr
     let substeps = report.substeps.max(1) as f64;
     Ok(HeadlessReport {
         scene,
-        backend: "cpu",
+        backend: fluid.backend().choice.backend.name(),
+        adapter: fluid.backend().choice.adapter.clone(),
+        backend_reason: fluid.backend().choice.reason.clone(),
+        backend_error: fluid.backend_error().map(str::to_string),
         solver: world.settings().solver.name(),
         threads: bevy_sph::core::rayon_threads(),
         particle_radius: world.settings().particle_radius,

@@ -54,6 +54,7 @@ impl Plugin for TeapotAppPlugin {
                 overrides: scenes::SceneOverrides {
                     particles: o.particles,
                     solver: o.solver,
+                    backend: o.backend,
                     scene_file: o.scene_file.as_ref().map(|p| scene_file_asset_path(p)),
                 },
             })
@@ -72,6 +73,8 @@ impl Plugin for TeapotAppPlugin {
                     frames: o.frames,
                     frame: 0,
                     saved: 0,
+                    warmup_seconds: o.warmup_seconds.unwrap_or(0.0),
+                    scene: o.scene,
                 }),
             ))
             // a slow machine gets slow motion, not a frozen window: at most three fixed

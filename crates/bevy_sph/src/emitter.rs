@@ -74,7 +74,7 @@ pub(crate) fn sync_emitters(
             enabled: emitter.enabled,
         };
         match fluid.emitter_slots.get(&entity) {
-            Some(&slot) => fluid.world_mut().emitters[slot].emitter = nozzle,
+            Some(&slot) => fluid.core_mut().emitters[slot].emitter = nozzle,
             None => {
                 if let Err(e) = nozzle.validate("FluidEmitter") {
                     warn_once!("bevy_sph: emitter {entity} refused: {e}");

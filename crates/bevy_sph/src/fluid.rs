@@ -174,6 +174,14 @@ impl FluidParticles {
         self.len() == 0
     }
 
+    /// Simulated time (s) of the backend that runs.
+    pub fn time(&self) -> f64 {
+        match &self.backend.run {
+            Some(r) => r.world.time(),
+            None => self.world.time(),
+        }
+    }
+
     /// Why the last change of [`crate::SphSettings`] was refused, if it was.
     pub fn settings_error(&self) -> Option<&ValidationError> {
         self.settings_error.as_ref()

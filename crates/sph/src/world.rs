@@ -130,6 +130,13 @@ impl FluidWorld {
         self.steps
     }
 
+    /// Sets the simulated time (s) and the step count: for a host that continues here a run
+    /// another executor stepped (the GPU backend's `write_to`), so the clock does not jump.
+    pub fn set_clock(&mut self, time: f64, steps: u64) {
+        self.time = time;
+        self.steps = steps;
+    }
+
     /// Statistics of the last substep.
     pub fn last_stats(&self) -> &StepStats {
         &self.last

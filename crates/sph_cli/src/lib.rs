@@ -6,6 +6,7 @@ pub mod boundary_bench;
 pub mod dambreak;
 pub mod deep_bench;
 pub mod effects_bench;
+pub mod executor;
 pub mod scene_file;
 pub mod stability;
 pub mod stability_deep;

@@ -1,8 +1,8 @@
 //! `sph`: the headless runner of bevy_sph's core.
 //!
 //! ```text
-//! sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N]
-//! sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S]
+//! sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N] [--backend cpu|gpu|auto]
+//! sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S] [--backend cpu|gpu|auto]
 //! sph stability [--markdown PATH] [--case NAME]
 //! sph bench accuracy [--out DIR] [--quick] [--repeats N] [--only TEXT] [--no-progress]
 //! sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
@@ -29,12 +29,17 @@
 //! `run` prints progress on stderr and one JSON line of statistics on stdout. `dambreak` reads
 //! the peer benchmark's engine-neutral spec (`scene.json`; a copy is bundled) and prints one
 //! JSON line with the peers' keys. The environment variables `METHOD`, `DT` and `T_END` are
-//! honoured as the peers' drivers do.
+//! honoured as the peers' drivers do (and `BACKEND` as `--backend`).
+//! `--backend cpu|gpu|auto` chooses the executor ([`sph_cli::executor`]; for `run` the default
+//! is the scene's `settings.backend`, for `dambreak` `auto`): `auto` takes the GPU only on a
+//! hardware adapter with every part of the scene implemented there, `gpu` fails with the
+//! reason when it cannot run; both JSON lines name `backend`, `adapter` and `backend_reason`.
 
 mod gpu_bench;
 
 use serde_json::json;
 use sph_cli::dambreak::{BUNDLED_SPEC, DamBreakSpec, RunOptions, run};
+use sph_cli::executor::{Executor, parse_backend};
 use sph_cli::scene_file::load_scene;
 use sph_cli::{stability, system};
 use std::path::PathBuf;
@@ -42,8 +47,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 const USAGE: &str = "usage:
-  sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N]
-  sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S] [--progress N]
+  sph run SCENE.ron|SCENE.json [--time SECONDS] [--progress N] [--backend cpu|gpu|auto]
+  sph dambreak [SPEC.json] [--method DFSPH|WCSPH|MULLER2003] [--dt S] [--t-end S] [--progress N] [--backend cpu|gpu|auto]
   sph stability [--markdown PATH] [--case NAME]
   sph stability --deep [--quick] [--markdown PATH]
   sph bench accuracy [--out DIR] [--presets PATH] [--quick] [--repeats N] [--only TEXT] [--no-progress]
@@ -120,7 +125,7 @@ impl Args {
 }
 
 fn cmd_dambreak(args: &Args) -> Result<(), String> {
-    args.check_known(&["method", "dt", "t-end", "progress"])?;
+    args.check_known(&["method", "dt", "t-end", "progress", "backend"])?;
     let text = match args.positional.first() {
         Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{p}: {e}"))?,
         None => BUNDLED_SPEC.to_string(),
@@ -136,6 +141,12 @@ fn cmd_dambreak(args: &Args) -> Result<(), String> {
         dt: args.number("dt", Some("DT"))?,
         t_end: args.number("t-end", Some("T_END"))?,
         progress_every: args.number("progress", None)?.unwrap_or(100),
+        backend: parse_backend(
+            args.get("backend")
+                .map(str::to_string)
+                .or_else(|| std::env::var("BACKEND").ok().filter(|s| !s.is_empty()))
+                .as_deref(),
+        )?,
     };
     let result = run(&spec, &opts)?;
     println!("{result}");
@@ -143,12 +154,19 @@ fn cmd_dambreak(args: &Args) -> Result<(), String> {
 }
 
 fn cmd_run(args: &Args) -> Result<(), String> {
-    args.check_known(&["time", "progress"])?;
+    args.check_known(&["time", "progress", "backend"])?;
     let path = PathBuf::from(args.positional.first().ok_or("run: which scene file?")?);
     let scene = load_scene(&path)?;
-    let mut world = scene
+    let built = scene
         .build()
         .map_err(|e| format!("{}: {e}", path.display()))?;
+    // the option, else the scene's `settings.backend`
+    let backend = match args.get("backend") {
+        Some(v) => parse_backend(Some(v))?,
+        None => scene.settings.backend,
+    };
+    let (mut world, choice) = Executor::new(backend, built)?;
+    eprintln!("backend: {choice}");
     let duration: f32 = args.number("time", None)?.unwrap_or(scene.duration);
     let progress: usize = args.number("progress", None)?.unwrap_or(10);
     let frame = 1.0 / 60.0;
@@ -158,7 +176,7 @@ fn cmd_run(args: &Args) -> Result<(), String> {
         (0u64, 0f32, 0u64, 0u64, 0usize);
     let mut times = sph::stats::PhaseTimes::default();
     for f in 0..frames {
-        let fs = world.advance(frame);
+        let fs = world.advance(frame)?;
         substeps += fs.substeps as u64;
         clamped += fs.cfl_clamped as u64;
         splits += fs.fixed_step_splits as u64;
@@ -183,7 +201,10 @@ fn cmd_run(args: &Args) -> Result<(), String> {
         "{}",
         json!({
             "scene": scene.name,
-            "solver": world.settings().solver.name(),
+            "backend": choice.backend.name(),
+            "adapter": choice.adapter,
+            "backend_reason": choice.reason,
+            "solver": world.world().settings().solver.name(),
             "sim_time_s": world.time(),
             "wall_s": wall,
             "wall_s_per_sim_s": wall / world.time().max(1e-9),
@@ -191,7 +212,7 @@ fn cmd_run(args: &Args) -> Result<(), String> {
             "substeps_per_frame": substeps as f64 / frames.max(1) as f64,
             "ms_per_step": times.total_ms() / world.step_count().max(1) as f64,
             "fluid_particles": world.len(),
-            "boundary_particles": world.boundaries.particle_count(),
+            "boundary_particles": world.world().boundaries.particle_count(),
             "density_err_avg_pct": last.density_error_avg * 100.0,
             "density_err_max_pct_frames": max_err * 100.0,
             "max_speed": last.max_speed,
@@ -200,7 +221,7 @@ fn cmd_run(args: &Args) -> Result<(), String> {
             "fixed_step_splits": splits,
             "non_finite_quarantined": non_finite,
             "threads": sph::rayon_threads(),
-            "effects": world.effects().iter().map(|e| e.kind().name()).collect::<Vec<_>>(),
+            "effects": world.world().effects().iter().map(|e| e.kind().name()).collect::<Vec<_>>(),
             "effect_ms_per_step": sph::effects::EffectKind::ALL
                 .iter()
                 .filter(|k| times.effect(**k) > 0.0)

@@ -10,6 +10,7 @@ fn dam_break_json_has_the_peer_keys() {
         dt: None,
         t_end: Some(0.02),
         progress_every: 0,
+        backend: sph::settings::Backend::Cpu,
     };
     let r = run(&spec, &opts).unwrap();
     for key in [
@@ -27,6 +28,10 @@ fn dam_break_json_has_the_peer_keys() {
         assert!(r.get(key).is_some(), "missing {key}");
     }
     assert_eq!(r["fluid_particles"], 13_248);
+    assert_eq!(
+        (r["backend"].as_str(), r["adapter"].is_null()),
+        (Some("cpu"), true)
+    );
     assert_eq!(r["escaped_particles"], 0);
     assert!(r["probes"]["final"]["front_x"].as_f64().unwrap() > 1.2);
     assert!(spec.settings("SPH9000").is_err());

@@ -130,9 +130,14 @@ pub mod error;
 mod grid;
 pub mod params;
 mod pipelines;
+pub mod select;
 pub mod world;
 
 pub use buffers::LIST_ENTRIES;
 pub use context::GpuContext;
 pub use error::GpuError;
-pub use world::{GpuState, GpuWorld, PendingPositions, check_supported};
+pub use select::{BackendChoice, select_backend, select_backend_on};
+pub use world::{
+    GpuSnapshot, GpuState, GpuWorld, PendingPositions, PendingSnapshot, check_limits,
+    check_supported,
+};

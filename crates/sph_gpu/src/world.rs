@@ -85,6 +85,45 @@ impl std::fmt::Debug for PendingPositions {
     }
 }
 
+/// Positions, velocities and ids of the fluid read back from the device
+/// ([`GpuWorld::request_snapshot`]), in the device's (cell-sorted) order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GpuSnapshot {
+    /// Positions (m).
+    pub positions: Vec<Vec3>,
+    /// Velocities (m/s).
+    pub velocities: Vec<Vec3>,
+    /// Stable particle ids.
+    pub ids: Vec<u32>,
+    /// The world's step count when it was requested: the state at the end of that step.
+    pub step: u64,
+}
+
+/// An asynchronous read-back of positions, velocities and ids
+/// ([`GpuWorld::request_snapshot`]).
+pub struct PendingSnapshot {
+    staging: wgpu::Buffer,
+    n: u64,
+    state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+    step: u64,
+}
+
+impl PendingSnapshot {
+    /// The step count of the world when the read-back was requested.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+}
+
+impl std::fmt::Debug for PendingSnapshot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PendingSnapshot")
+            .field("particles", &self.n)
+            .field("step", &self.step)
+            .finish()
+    }
+}
+
 /// A fluid simulation stepped on the GPU, built from the same description as the CPU's
 /// [`FluidWorld`] and reporting the same [`StepStats`] and [`FrameStats`].
 pub struct GpuWorld {
@@ -167,6 +206,11 @@ pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
     if let Some(e) = world.effects().first() {
         return Err(GpuError::UnsupportedEffect(e.kind().name().to_string()));
     }
+    if let Some((name, _)) = world.custom_forces().first() {
+        return Err(GpuError::UnsupportedEffect(format!(
+            "custom force `{name}` (custom forces run on the CPU)"
+        )));
+    }
     match s.solver {
         SolverSettings::Muller2003 { .. } => return Err(GpuError::UnsupportedSolver("Muller2003")),
         SolverSettings::Dfsph { .. } | SolverSettings::Wcsph { .. } => {}
@@ -196,6 +240,54 @@ pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
     Ok(())
 }
 
+/// Checks that `world` fits the device's limits (storage binding and buffer sizes, storage
+/// buffers per stage, workgroup counts) without uploading anything; the error
+/// ([`GpuError::LimitExceeded`]) names the limit and the particle count.
+pub fn check_limits(ctx: &GpuContext, world: &FluidWorld) -> Result<(), GpuError> {
+    let boundary: usize = world.boundaries.iter().map(|(_, set)| set.len()).sum();
+    let (sizes, capacity) = sizes_for(world, boundary, &ctx.limits())?;
+    sizes.check(&ctx.limits(), capacity)
+}
+
+/// The buffer sizes of `world` with `boundary` boundary particles, and its capacity.
+fn sizes_for(
+    world: &FluidWorld,
+    boundary: usize,
+    limits: &wgpu::Limits,
+) -> Result<(Sizes, usize), GpuError> {
+    let n = world.len();
+    let capacity = if world.emitters.is_empty() {
+        n
+    } else {
+        n.max(world.settings().max_particles)
+    };
+    let too_many = |limit| GpuError::LimitExceeded {
+        limit,
+        needed: capacity as u64,
+        allowed: u32::MAX as u64 / 2,
+        particles: capacity,
+    };
+    let capacity_u32 = u32::try_from(capacity)
+        .ok()
+        .filter(|c| *c < u32::MAX / 4)
+        .ok_or_else(|| too_many("particle capacity (u32 indices)"))?;
+    let table = u32::try_from(table_size(capacity))
+        .ok()
+        .filter(|t| *t < u32::MAX / 2)
+        .ok_or_else(|| too_many("bucket table (u32 indices)"))?;
+    let boundary = u32::try_from(boundary)
+        .ok()
+        .filter(|b| *b < u32::MAX / 4)
+        .ok_or_else(|| too_many("boundary particles (u32 indices)"))?;
+    let sizes = Sizes {
+        capacity: capacity_u32,
+        table,
+        boundary,
+        list_entries: Sizes::lists_for(capacity_u32, limits),
+    };
+    Ok((sizes, capacity))
+}
+
 impl GpuWorld {
     /// Uploads `world`: its particles (positions, velocities, warm-start pressures, ids), its
     /// settings and step guards, its emitters and kill volumes, and its boundary particles
@@ -207,26 +299,6 @@ impl GpuWorld {
         ctx.check()?;
         let settings = *world.settings();
         let n = world.len();
-        let capacity = if world.emitters.is_empty() {
-            n
-        } else {
-            n.max(settings.max_particles)
-        };
-        let too_many = |limit| GpuError::LimitExceeded {
-            limit,
-            needed: capacity as u64,
-            allowed: u32::MAX as u64 / 2,
-            particles: capacity,
-        };
-        let capacity_u32 = u32::try_from(capacity)
-            .ok()
-            .filter(|c| *c < u32::MAX / 4)
-            .ok_or_else(|| too_many("particle capacity (u32 indices)"))?;
-        let table = u32::try_from(table_size(capacity))
-            .ok()
-            .filter(|t| *t < u32::MAX / 2)
-            .ok_or_else(|| too_many("bucket table (u32 indices)"))?;
-
         // boundary particles and their volumes, as the CPU places them
         let h = settings.support_radius();
         // the sets again, in a collection of their own (the world's handles map to them)
@@ -240,21 +312,16 @@ impl GpuWorld {
         kernel.prepare(&mut boundaries);
         let w0 = kernel.w_zero();
         let inv_h = 1.0 / h;
+        let limits = ctx.limits();
+        let (sizes, capacity) = sizes_for(world, boundaries.position.len(), &limits)?;
+        sizes.check(&limits, capacity)?;
         let sorted = sort_boundary(
             &boundaries.position,
             &boundaries.velocity,
             &boundaries.volume,
             inv_h,
-            table,
+            sizes.table,
         );
-        let limits = ctx.limits();
-        let sizes = Sizes {
-            capacity: capacity_u32,
-            table,
-            boundary: sorted.position.len() as u32,
-            list_entries: Sizes::lists_for(capacity_u32, &limits),
-        };
-        sizes.check(&limits, capacity)?;
 
         let device = ctx.device();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -425,6 +492,33 @@ impl GpuWorld {
     /// The boundary set that has handle `id` in the [`FluidWorld`] this world was built from.
     pub fn boundary(&self, id: BoundaryId) -> Option<&BoundarySet> {
         self.boundaries.get(self.own_boundary_id(id)?)
+    }
+
+    /// The emitters (the [`FluidWorld`]'s at the upload, in its order), to move or retune
+    /// one: their nozzles apply from the next step. Emitters cannot be added or removed after
+    /// the upload (the buffers hold the particle budget only when there were emitters).
+    pub fn emitters_mut(&mut self) -> &mut [EmitterState] {
+        &mut self.emitters
+    }
+
+    /// Replaces the kill volumes (from the next step); more than [`MAX_KILL_VOLUMES`] are
+    /// refused by name, keeping the old ones.
+    pub fn set_kill_volumes(&mut self, volumes: &[KillVolume]) -> Result<(), GpuError> {
+        if volumes.len() > MAX_KILL_VOLUMES {
+            return Err(GpuError::Unsupported(format!(
+                "more than {MAX_KILL_VOLUMES} kill volumes ({} in the scene)",
+                volumes.len()
+            )));
+        }
+        let mut kill = [[0.0f32; 4]; 2 * MAX_KILL_VOLUMES];
+        for (i, kv) in volumes.iter().enumerate() {
+            let (lo, hi) = (kv.region.min, kv.region.max);
+            kill[2 * i] = [lo.x, lo.y, lo.z, 0.0];
+            kill[2 * i + 1] = [hi.x, hi.y, hi.z, 0.0];
+        }
+        self.params.kill = kill;
+        self.params.iters[3] = volumes.len() as u32;
+        Ok(())
     }
 
     fn own_boundary_id(&self, id: BoundaryId) -> Option<BoundaryId> {
@@ -977,6 +1071,96 @@ impl GpuWorld {
         }
     }
 
+    /// Starts an asynchronous read-back of the positions, velocities and ids as they are now
+    /// (36 bytes per particle, queued behind the submitted work) and returns at once;
+    /// [`GpuWorld::take_snapshot`] collects it, with the same latency as
+    /// [`GpuWorld::request_positions`]: ready after the next step's wait.
+    pub fn request_snapshot(&self) -> PendingSnapshot {
+        let n = self.n as u64;
+        let bytes = 36 * n;
+        let staging = self.ctx.device().create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sph_gpu snapshot read-back"),
+            size: bytes.max(16),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.encoder();
+        if n > 0 {
+            enc.copy_buffer_to_buffer(&self.buffers.pos, 0, &staging, 0, 16 * n);
+            enc.copy_buffer_to_buffer(&self.buffers.vel, 0, &staging, 16 * n, 16 * n);
+            enc.copy_buffer_to_buffer(&self.buffers.ids, 0, &staging, 32 * n, 4 * n);
+        }
+        self.ctx.queue().submit([enc.finish()]);
+        let state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>> =
+            std::sync::Arc::default();
+        let done = state.clone();
+        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            if let Ok(mut d) = done.lock() {
+                *d = Some(r.map_err(|e| e.to_string()));
+            }
+        });
+        PendingSnapshot {
+            staging,
+            n,
+            state,
+            step: self.steps,
+        }
+    }
+
+    /// The state of a [`GpuWorld::request_snapshot`] if the device has delivered it, else
+    /// the pending read-back back (`Ok(Err(pending))`: ask again later). Checks the device
+    /// without blocking; a failed mapping is [`GpuError::DeviceLost`].
+    pub fn take_snapshot(
+        &self,
+        pending: PendingSnapshot,
+    ) -> Result<Result<GpuSnapshot, PendingSnapshot>, GpuError> {
+        self.ctx
+            .device()
+            .poll(wgpu::PollType::Poll)
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+        let ready = pending
+            .state
+            .lock()
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?
+            .clone();
+        match ready {
+            None => Ok(Err(pending)),
+            Some(Err(e)) => Err(GpuError::DeviceLost(e)),
+            Some(Ok(())) => {
+                let n = pending.n as usize;
+                let raw = pending.staging.slice(..).get_mapped_range();
+                let vec3s = |bytes: &[u8]| -> Vec<Vec3> {
+                    bytemuck::cast_slice::<u8, [f32; 4]>(bytes)
+                        .iter()
+                        .map(|p| Vec3::new(p[0], p[1], p[2]))
+                        .collect()
+                };
+                let out = GpuSnapshot {
+                    positions: vec3s(&raw[..16 * n]),
+                    velocities: vec3s(&raw[16 * n..32 * n]),
+                    ids: bytemuck::cast_slice::<u8, u32>(&raw[32 * n..36 * n]).to_vec(),
+                    step: pending.step,
+                };
+                drop(raw);
+                pending.staging.unmap();
+                Ok(Ok(out))
+            }
+        }
+    }
+
+    /// The device buffer of the positions: `vec4<f32>` per particle (xyz in m, w unused),
+    /// the first [`GpuWorld::len`] entries live, in the device's cell-sorted order, final at
+    /// the end of each step. Usage `STORAGE | COPY_SRC | COPY_DST`: a renderer on the same
+    /// device binds or copies it (a clone of a wgpu buffer is a handle to the same memory).
+    pub fn position_buffer(&self) -> &wgpu::Buffer {
+        &self.buffers.pos
+    }
+
+    /// The device buffer of the velocities (m/s), laid out as [`GpuWorld::position_buffer`].
+    pub fn velocity_buffer(&self) -> &wgpu::Buffer {
+        &self.buffers.vel
+    }
+
     /// Positions, read back from the device (waits for it).
     pub fn positions(&self) -> Result<Vec<Vec3>, GpuError> {
         let raw = self.read(&self.buffers.pos, 16 * self.n as u64)?;
@@ -1006,8 +1190,9 @@ impl GpuWorld {
 
     /// Replaces the fluid of `world` with this world's particles (positions, velocities,
     /// warm-start pressures and ids), read back from the device: how a host falls back to the
-    /// CPU without losing a particle. The CPU world keeps its own boundaries, settings, clock
-    /// and id counter (ids it hands out later may repeat ids the GPU's emitters gave).
+    /// CPU without losing a particle. Its clock (time and step count) becomes this world's;
+    /// it keeps its own boundaries, settings and id counter (ids it hands out later may
+    /// repeat ids the GPU's emitters gave).
     pub fn write_to(&self, world: &mut FluidWorld) -> Result<(), GpuError> {
         let n = self.n as u64;
         let kappa = self.read(&self.buffers.kappa, 8 * n)?;
@@ -1027,6 +1212,7 @@ impl GpuWorld {
             p.divergence_kappa[k] = kappa[1];
             p.id[k] = *id;
         }
+        world.set_clock(self.time, self.steps);
         Ok(())
     }
 

@@ -323,8 +323,13 @@ fn fill_instances(
         .any(|(f, c)| c.is_active && f.mode == FluidRenderMode::Particles);
     let world = fluid.world();
     let radius = world.settings().particle_radius;
-    let (pos, vel) = (world.positions(), world.velocities());
-    let (rho, p) = (world.densities(), world.pressures());
+    // on either backend (on the GPU the last read-back); densities and pressures on the CPU
+    let (pos, vel) = (fluid.positions(), fluid.velocities());
+    let (rho, p) = if fluid.gpu_world().is_none() {
+        (world.densities(), world.pressures())
+    } else {
+        (&[][..], &[][..])
+    };
     out.extend(pos.iter().enumerate().map(|(i, x)| {
         let color = if colour {
             let t = match settings.color_mode {
