@@ -240,3 +240,77 @@ fn a_refused_effect_list_keeps_the_effects_in_force() {
         );
     }
 }
+
+/// A program's own force: a weak uniform push.
+struct Breeze;
+
+impl bevy_sph::core::effects::custom::CustomForce for Breeze {
+    fn name(&self) -> &str {
+        "breeze"
+    }
+    fn accelerate(
+        &mut self,
+        _state: &bevy_sph::core::effects::custom::ForceState<'_>,
+        acceleration: &mut [Vec3],
+    ) {
+        for a in acceleration {
+            a.x += 0.5;
+        }
+    }
+}
+
+#[test]
+fn a_custom_force_runs_and_its_cost_is_a_diagnostic() {
+    let custom = |app: &App| {
+        app.world()
+            .resource::<DiagnosticsStore>()
+            .get(&diagnostics::CUSTOM_FORCES_MS)
+            .and_then(|d| d.value())
+    };
+    let mean_vx = |app: &App| {
+        let world = app.world().resource::<FluidParticles>().world();
+        world.velocities().iter().map(|v| v.x).sum::<f32>() / world.len() as f32
+    };
+    let mut calm = app(SphPlugin::default().without_effects(), ViscosityModel::None);
+    let mut windy = app(SphPlugin::default().without_effects(), ViscosityModel::None);
+    run(&mut calm, 1);
+    run(&mut windy, 1);
+    assert_eq!(custom(&windy), None, "none added, no value");
+    windy
+        .world_mut()
+        .resource_mut::<FluidParticles>()
+        .world_mut()
+        .add_custom_force(Breeze)
+        .unwrap();
+    let steps = 3;
+    run(&mut calm, steps);
+    run(&mut windy, steps);
+    let ms = custom(&windy).expect("measured");
+    assert!(ms > 0.0, "{ms}");
+    assert_eq!(
+        windy
+            .world()
+            .resource::<FluidParticles>()
+            .world()
+            .custom_forces()[0]
+            .0,
+        "breeze"
+    );
+    // 0.5 m/s² for 3 fixed steps of 1/60 s adds 0.025 m/s to the mean velocity of free water;
+    // the walls take some of it back
+    let dv = mean_vx(&windy) - mean_vx(&calm);
+    let free = 0.5 * steps as f32 / 60.0;
+    assert!(
+        dv > 0.5 * free && dv < 1.05 * free,
+        "Δv_x {dv}, free fall {free}"
+    );
+    assert!(
+        windy
+            .world_mut()
+            .resource_mut::<FluidParticles>()
+            .world_mut()
+            .remove_custom_force("breeze")
+    );
+    run(&mut windy, 2);
+    assert_eq!(custom(&windy), None, "removed, no value");
+}

@@ -107,6 +107,10 @@ pub fn show(ui: &mut egui::Ui, panel: &mut EffectsPanel, fluid: &FluidParticles,
                     times.effect(EffectKind::Viscosity)
                 ));
             }
+            // a program's own forces (sph::effects::custom), timed like the built-in ones
+            for (name, ms) in world.custom_forces() {
+                ui.label(format!("custom force `{name}`: {ms:.2} ms/step"));
+            }
             let kinds = addable(&d);
             if !kinds.is_empty() {
                 egui::ComboBox::from_id_salt("add effect")
