@@ -1,15 +1,17 @@
 //! Render benchmark: frames per second with N particles drawn as particles (one instanced
-//! draw of sphere impostors), as the screen-space surface, or hidden, the same scene
-//! otherwise. The simulation is paused, so only rendering is measured.
+//! draw of sphere impostors), as the screen-space surface, as the surface hidden behind an
+//! opaque wall (every splat fragment rasterised and discarded, the full-screen passes run on
+//! an empty fluid depth), or not drawn at all, the same scene otherwise. The simulation is
+//! paused, so only rendering is measured.
 //!
 //! ```text
-//! cargo run --release -p examples --example render_bench -- --particles 20000 [--surface | --hidden] [--seconds 10]
+//! cargo run --release -p examples --example render_bench -- --particles 20000 [--surface | --occluded | --hidden] [--seconds 10]
 //! cargo run --release -p examples --example render_bench -- --sweep 5000,20000,50000 [--seconds 10]
 //! ```
 //! One configuration prints one JSON line: particles, mode, frames, seconds, fps. `--sweep`
-//! measures every size in the list drawn as particles, as surface and hidden, one after
-//! another in the same window (so side by side on the same machine state): a JSON line each,
-//! then a table of fps and of frame time relative to the hidden frame.
+//! measures every size in the list drawn as particles, as surface, occluded and hidden, one
+//! after another in the same window (so side by side on the same machine state): a JSON line
+//! each, then a table of fps and of frame time relative to the hidden frame.
 
 use bevy::diagnostic::FrameCount;
 use bevy::prelude::*;
@@ -22,6 +24,8 @@ use std::time::Instant;
 enum Mode {
     Particles,
     Surface,
+    /// Surface mode, an opaque wall between the camera and the fluid.
+    Occluded,
     Hidden,
 }
 
@@ -30,6 +34,7 @@ impl Mode {
         match self {
             Mode::Particles => "particles",
             Mode::Surface => "surface",
+            Mode::Occluded => "occluded",
             Mode::Hidden => "hidden",
         }
     }
@@ -66,12 +71,15 @@ fn main() {
         list.split(',')
             .filter_map(|v| v.trim().parse().ok())
             .flat_map(|particles| {
-                [Mode::Particles, Mode::Surface, Mode::Hidden].map(|mode| Run { particles, mode })
+                [Mode::Particles, Mode::Surface, Mode::Occluded, Mode::Hidden]
+                    .map(|mode| Run { particles, mode })
             })
             .collect()
     } else {
         let mode = if args.iter().any(|a| a == "--hidden") {
             Mode::Hidden
+        } else if args.iter().any(|a| a == "--occluded") {
+            Mode::Occluded
         } else if args.iter().any(|a| a == "--surface") {
             Mode::Surface
         } else {
@@ -146,12 +154,31 @@ fn setup(
         Transform::from_xyz(1.0, 3.0, 2.0).looking_at(Vec3::ZERO, Vec3::Y),
     ));
     let dist = half * 3.6 + 0.5;
+    let eye = Vec3::new(dist, dist * 0.6, dist);
     commands.spawn((
         Camera3d::default(),
         FluidRender::default(),
-        Transform::from_xyz(dist, dist * 0.6, dist).looking_at(Vec3::ZERO, Vec3::Y),
+        Transform::from_translation(eye).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    // the wall of the occluded runs: halfway to the fluid, wider than the view there
+    let size = eye.length();
+    commands.spawn((
+        Wall,
+        Mesh3d(meshes.add(Cuboid::new(size, size, 0.01))),
+        // unlit: the wall itself costs about what the floor and the clear colour it hides do
+        MeshMaterial3d(materials.add(StandardMaterial {
+            base_color: Color::srgb(0.3, 0.32, 0.35),
+            unlit: true,
+            ..default()
+        })),
+        Transform::from_translation(eye * 0.5).looking_at(eye, Vec3::Y),
+        Visibility::Hidden,
     ));
 }
+
+/// The opaque wall in front of the fluid, shown in the occluded runs only.
+#[derive(Component)]
+struct Wall;
 
 /// Fills the fluid and sets the mode for `run`.
 fn start_run(
@@ -159,6 +186,7 @@ fn start_run(
     fluid: &mut FluidParticles,
     render: &mut SphRenderSettings,
     views: &mut Query<&mut FluidRender>,
+    wall: &mut Query<&mut Visibility, With<Wall>>,
 ) {
     let world = fluid.world_mut();
     world.clear_fluid();
@@ -175,10 +203,17 @@ fn start_run(
     }));
     render.visible = run.mode != Mode::Hidden;
     for mut view in views.iter_mut() {
-        view.mode = if run.mode == Mode::Surface {
+        view.mode = if matches!(run.mode, Mode::Surface | Mode::Occluded) {
             FluidRenderMode::Surface
         } else {
             FluidRenderMode::Particles
+        };
+    }
+    for mut visibility in wall.iter_mut() {
+        *visibility = if run.mode == Mode::Occluded {
+            Visibility::Visible
+        } else {
+            Visibility::Hidden
         };
     }
 }
@@ -189,6 +224,7 @@ fn measure(
     mut fluid: ResMut<FluidParticles>,
     mut render: ResMut<SphRenderSettings>,
     mut views: Query<&mut FluidRender>,
+    mut wall: Query<&mut Visibility, With<Wall>>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let frame = frames.0;
@@ -197,7 +233,7 @@ fn measure(
     };
     match (bench.setup_frame, bench.start) {
         (None, _) => {
-            start_run(run, &mut fluid, &mut render, &mut views);
+            start_run(run, &mut fluid, &mut render, &mut views, &mut wall);
             bench.setup_frame = Some(frame);
         }
         (Some(f), None) if frame >= f + bench.warmup_frames => {
@@ -241,13 +277,14 @@ fn print_table(results: &[(Run, f64)]) {
             .map(|&(_, f)| f)
     };
     println!(
-        "| particles | particles fps | surface fps | hidden fps | particles / hidden frame | surface / hidden frame | surface / particles frame |"
+        "| particles | particles fps | surface fps | occluded fps | hidden fps | particles / hidden frame | surface / hidden frame | occluded / hidden frame | surface / particles frame |"
     );
-    println!("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+    println!("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     for n in sizes {
-        let (p, s, h) = (
+        let (p, s, o, h) = (
             fps(n, Mode::Particles),
             fps(n, Mode::Surface),
+            fps(n, Mode::Occluded),
             fps(n, Mode::Hidden),
         );
         let cell = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2}"));
@@ -257,12 +294,14 @@ fn print_table(results: &[(Run, f64)]) {
             _ => "–".into(),
         };
         println!(
-            "| {n} | {} | {} | {} | {} | {} | {} |",
+            "| {n} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(p),
             cell(s),
+            cell(o),
             cell(h),
             ratio(p, h),
             ratio(s, h),
+            ratio(o, h),
             ratio(s, p)
         );
     }

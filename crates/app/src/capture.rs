@@ -1,10 +1,17 @@
 //! `--screenshot PATH --frames N` (render N frames, save the window, exit) and
 //! `--record DIR` (save every frame as a numbered PNG). While capturing, every frame advances
 //! the simulation by exactly 1/60 s, so a capture shows the same thing on any machine.
+//!
+//! `--warmup-seconds S` comes first: once the scene is ready (every collider sampled, the
+//! emitter attached), each frame advances the simulation by [`WARMUP_FRAME_S`] (30 fixed
+//! steps of 1/60 s) until the fluid's clock reads S, and only then are frames counted. The
+//! fixed steps are the same as without a warm-up, only fewer frames are drawn meanwhile.
 
+use crate::scenes::SceneKind;
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
 use bevy::time::TimeUpdateStrategy;
+use bevy_sph::Sph;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -24,7 +31,17 @@ pub struct Capture {
     pub frame: u32,
     /// Frames of the recording written to disk so far.
     pub saved: u32,
+    /// Simulated seconds to run, in large steps, before the first counted frame (0: none).
+    pub warmup_seconds: f64,
+    /// The scene the app opens (its readiness starts the warm-up).
+    pub scene: SceneKind,
 }
+
+/// Simulated seconds one frame advances while warming up (30 fixed steps of 1/60 s).
+pub const WARMUP_FRAME_S: f64 = 0.5;
+
+/// The capture's frame step (s).
+const FRAME_S: f64 = 1.0 / 60.0;
 
 /// Captures frames.
 pub struct CapturePlugin(pub Capture);
@@ -41,12 +58,61 @@ impl Plugin for CapturePlugin {
             error!("teapot: cannot create {}: {e}", dir.display());
         }
         app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-            1.0 / 60.0,
+            FRAME_S,
         )))
         .insert_resource(Time::<Fixed>::from_hz(60.0))
+        .insert_resource(WarmUp {
+            done: c.warmup_seconds <= 0.0,
+        })
         .insert_resource(c)
-        .add_systems(Last, capture);
+        .add_systems(
+            Last,
+            (
+                warm_up.run_if(|w: Res<WarmUp>| !w.done),
+                capture.run_if(|w: Res<WarmUp>| w.done),
+            )
+                .chain(),
+        );
     }
+}
+
+/// Whether the warm-up is over (frames are counted from then on).
+#[derive(Resource, Debug, Clone, Copy)]
+struct WarmUp {
+    done: bool,
+}
+
+/// Sets the next frame's time step: [`WARMUP_FRAME_S`] (or what is left) once the scene is
+/// ready, 1/60 s before; back to 1/60 s and the app's catch-up limit when the fluid's clock
+/// has reached the warm-up.
+fn warm_up(world: &mut World) {
+    let (target, scene) = {
+        let c = world.resource::<Capture>();
+        (c.warmup_seconds, c.scene)
+    };
+    let elapsed = world.resource::<Time<Sph>>().elapsed_secs_f64();
+    let left = target - elapsed;
+    let step = if left <= FRAME_S * 0.5 {
+        info!("teapot: warmed up, {elapsed:.2} s simulated");
+        world.resource_mut::<WarmUp>().done = true;
+        None
+    } else if crate::headless::scene_ready_in(world, scene) {
+        // whole fixed steps, so the clock lands on the target
+        let steps = (left.min(WARMUP_FRAME_S) / FRAME_S).round().max(1.0);
+        Some(steps * FRAME_S)
+    } else {
+        None
+    };
+    let (delta, max_delta) = match step {
+        Some(s) => (s, s),
+        None => (FRAME_S, crate::MAX_CATCH_UP),
+    };
+    world.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        delta,
+    )));
+    world
+        .resource_mut::<Time<Virtual>>()
+        .set_max_delta(Duration::from_secs_f64(max_delta));
 }
 
 fn capture(mut commands: Commands, mut c: ResMut<Capture>, mut exit: MessageWriter<AppExit>) {

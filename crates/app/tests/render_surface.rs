@@ -1,6 +1,8 @@
 //! The fluid's rendering, headless on whatever adapter wgpu finds (Mesa lavapipe in CI):
 //! a resting block of water drawn as a surface is one continuous region on the picture, an
-//! opaque box in front of it hides it, particles mode still draws, and a camera without
+//! opaque box in front of it hides it, a thin stream of spaced particles is one thread
+//! without gaps and with a clean outline, a camera's environment map is what the water
+//! reflects at grazing angles, particles mode still draws, and a camera without
 //! [`FluidRender`] renders exactly as if the fluid were not there and is not modified.
 //!
 //! Every test renders to an image (no window) and compares pictures of the same scene with the
@@ -67,6 +69,75 @@ struct Scene {
     targets: Vec<Handle<Image>>,
 }
 
+/// What a test scene holds besides the floor, the light and the cameras.
+#[derive(Clone, Copy, PartialEq)]
+enum Fluid {
+    /// A resting SIDE³ block at the origin.
+    Block,
+    /// The block with every particle moved by up to ±0.3 r on each axis (deterministic), as
+    /// the particles of a fluid at rest sit: a surface that is bumpy at the particle scale.
+    JitteredBlock,
+    /// A thin stream: one particle after another along a slanted line, spaced 1.45
+    /// diameters (the 1.3 r splats leave a gap between neighbours), each a little off the
+    /// line (deterministic), as water falling from a spout is.
+    Stream,
+}
+
+/// Particles of the stream.
+const STREAM: usize = 40;
+
+fn fluid_positions(fluid: Fluid) -> Vec<Vec3> {
+    let half = SIDE as f32 * SPACING / 2.0;
+    match fluid {
+        Fluid::Block => (0..SIDE * SIDE * SIDE)
+            .map(|k| {
+                let (i, j, l) = (k % SIDE, (k / SIDE) % SIDE, k / (SIDE * SIDE));
+                (Vec3::new(i as f32, j as f32, l as f32) + 0.5) * SPACING - half
+            })
+            .collect(),
+        Fluid::JitteredBlock => fluid_positions(Fluid::Block)
+            .into_iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let hash = |salt: usize| ((k * 2654435761 + salt * 40503) % 1000) as f32 / 999.0;
+                let jitter = Vec3::new(hash(1), hash(2), hash(3)) - 0.5;
+                p + jitter * 0.6 * SPACING / 2.0
+            })
+            .collect(),
+        Fluid::Stream => {
+            let along = Vec3::new(0.35, 1.0, 0.0).normalize();
+            let side = Vec3::new(1.0, -0.35, 0.0).normalize();
+            (0..STREAM)
+                .map(|k| {
+                    let t = (k as f32 - STREAM as f32 / 2.0) * SPACING * 1.45;
+                    // a deterministic wobble of ±0.3 r across the line
+                    let wobble = ((k * 7919) % 13) as f32 / 12.0 - 0.5;
+                    along * t + side * wobble * 0.6 * SPACING / 2.0
+                })
+                .collect()
+        }
+    }
+}
+
+/// A camera of a test scene.
+#[derive(Clone, Default)]
+struct View {
+    /// The `FluidRender` on it, if any.
+    fluid: Option<FluidRender>,
+    /// An environment map of uniform radiance this colour (linear, times the default
+    /// exposure's inverse: it reads as this colour on the picture).
+    environment: Option<LinearRgba>,
+}
+
+impl View {
+    fn fluid(fluid: FluidRender) -> Self {
+        Self {
+            fluid: Some(fluid),
+            environment: None,
+        }
+    }
+}
+
 fn target_image(images: &mut Assets<Image>) -> Handle<Image> {
     let mut image = Image::new_uninit(
         Extent3d {
@@ -87,6 +158,21 @@ impl Scene {
     /// per entry of `cameras` (each `Some` puts that `FluidRender` on it), all looking at the
     /// block. `box_in_front` adds an opaque box between the cameras and the block.
     fn new(cameras: &[Option<FluidRender>], box_in_front: bool) -> Self {
+        let views: Vec<View> = cameras
+            .iter()
+            .map(|fluid| View {
+                fluid: fluid.clone(),
+                environment: None,
+            })
+            .collect();
+        Self::with(Fluid::Block, &views, box_in_front, false)
+    }
+
+    /// As [`Scene::new`], with `fluid`, cameras described by `views`, and the floor unlit
+    /// when `unlit_floor` (so that an environment map lights nothing but what the water
+    /// reflects).
+    fn with(fluid: Fluid, views: &[View], box_in_front: bool, unlit_floor: bool) -> Self {
+        let positions = fluid_positions(fluid);
         let mut app = App::new();
         app.add_plugins(
             DefaultPlugins
@@ -103,7 +189,7 @@ impl Scene {
         )
         .insert_resource(SphSettings {
             particle_radius: SPACING / 2.0,
-            max_particles: SIDE * SIDE * SIDE,
+            max_particles: positions.len(),
             ..default()
         })
         .insert_resource(ClearColor(CLEAR))
@@ -117,11 +203,7 @@ impl Scene {
         world
             .resource_mut::<FluidParticles>()
             .world_mut()
-            .add_particles((0..SIDE * SIDE * SIDE).map(|k| {
-                let (i, j, l) = (k % SIDE, (k / SIDE) % SIDE, k / (SIDE * SIDE));
-                let p = (Vec3::new(i as f32, j as f32, l as f32) + 0.5) * SPACING - half;
-                (p, Vec3::ZERO)
-            }));
+            .add_particles(positions.iter().map(|&p| (p, Vec3::ZERO)));
         let (floor, wall) = {
             let mut meshes = world.resource_mut::<Assets<Mesh>>();
             (
@@ -132,7 +214,11 @@ impl Scene {
         let (floor_material, box_material) = {
             let mut materials = world.resource_mut::<Assets<StandardMaterial>>();
             (
-                materials.add(Color::srgb(0.35, 0.3, 0.25)),
+                materials.add(StandardMaterial {
+                    base_color: Color::srgb(0.35, 0.3, 0.25),
+                    unlit: unlit_floor,
+                    ..default()
+                }),
                 materials.add(StandardMaterial {
                     base_color: Color::srgb(0.8, 0.1, 0.1),
                     unlit: true,
@@ -160,15 +246,27 @@ impl Scene {
             ));
         }
         let mut targets = Vec::new();
-        for fluid in cameras {
+        for view in views {
             let target = target_image(&mut world.resource_mut::<Assets<Image>>());
+            let environment = view.environment.map(|c| {
+                let mut env = EnvironmentMapLight::solid_color(
+                    &mut world.resource_mut::<Assets<Image>>(),
+                    Color::from(c),
+                );
+                // the default exposure (EV100 9.7) divides by 2^9.7 · 1.2
+                env.intensity = 2f32.powf(9.7) * 1.2;
+                env
+            });
             let mut camera = world.spawn((
                 Camera3d::default(),
                 RenderTarget::Image(target.clone().into()),
                 Transform::from_translation(eye).looking_at(Vec3::ZERO, Vec3::Y),
             ));
-            if let Some(f) = fluid {
+            if let Some(f) = &view.fluid {
                 camera.insert(f.clone());
+            }
+            if let Some(env) = environment {
+                camera.insert(env);
             }
             targets.push(target);
         }
@@ -273,6 +371,82 @@ fn count(mask: &[bool]) -> usize {
     mask.iter().filter(|&&m| m).count()
 }
 
+/// Connected regions of `mask` (8-neighbours).
+fn regions(mask: &[bool]) -> usize {
+    let mut seen = vec![false; mask.len()];
+    let mut n = 0;
+    for start in 0..mask.len() {
+        if !mask[start] || seen[start] {
+            continue;
+        }
+        n += 1;
+        let mut stack = vec![start];
+        seen[start] = true;
+        while let Some(i) = stack.pop() {
+            let (x, y) = ((i as u32 % W) as i64, (i as u32 / W) as i64);
+            for (dx, dy) in (-1..=1).flat_map(|dx| (-1..=1).map(move |dy| (dx, dy))) {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= W as i64 || ny >= H as i64 {
+                    continue;
+                }
+                let j = (ny * W as i64 + nx) as usize;
+                if mask[j] && !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    n
+}
+
+/// Whether the square of half-width `k` around pixel `i` is all `value` in `mask`.
+fn all_around(mask: &[bool], i: usize, k: i64, value: bool) -> bool {
+    let (x, y) = ((i as u32 % W) as i64, (i as u32 / W) as i64);
+    (-k..=k).all(|dy| {
+        (-k..=k).all(|dx| {
+            let (nx, ny) = (x + dx, y + dy);
+            let inside = nx >= 0 && ny >= 0 && nx < W as i64 && ny < H as i64;
+            let m = inside && mask[(ny * W as i64 + nx) as usize];
+            m == value
+        })
+    })
+}
+
+/// Water pixels brighter than each of their 8 neighbours by more than 25 (of 255, mean of
+/// r, g, b): single-pixel glints of a noisy normal, along a silhouette or inside.
+fn speckles(picture: &Picture, mask: &[bool]) -> usize {
+    let luma = |x: u32, y: u32| {
+        let p = picture.pixel(x, y);
+        (p[0] as f32 + p[1] as f32 + p[2] as f32) / 3.0
+    };
+    (1..H - 1)
+        .flat_map(|y| (1..W - 1).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            mask[(y * W + x) as usize]
+                && (-1i32..=1)
+                    .flat_map(|dy| (-1i32..=1).map(move |dx| (dx, dy)))
+                    .filter(|&d| d != (0, 0))
+                    .all(|(dx, dy)| {
+                        luma(x, y) > luma((x as i32 + dx) as u32, (y as i32 + dy) as u32) + 25.0
+                    })
+        })
+        .count()
+}
+
+/// Ragged pixels of a silhouette: those that a morphological opening then closing with a
+/// 5 × 5 square changes (spurs and single pixels sticking out, notches and pinholes going
+/// in). A clean outline at the scale of a few pixels has none; a frayed one, many.
+fn ragged(mask: &[bool]) -> usize {
+    let erode =
+        |m: &[bool]| -> Vec<bool> { (0..m.len()).map(|i| all_around(m, i, 2, true)).collect() };
+    let dilate =
+        |m: &[bool]| -> Vec<bool> { (0..m.len()).map(|i| !all_around(m, i, 2, false)).collect() };
+    let opened = dilate(&erode(mask));
+    let closed = erode(&dilate(&opened));
+    mask.iter().zip(&closed).filter(|(a, b)| a != b).count()
+}
+
 #[test]
 fn a_resting_block_drawn_as_surface_is_one_region_without_holes() {
     let _gpu = GPU.lock().unwrap_or_else(|e| e.into_inner());
@@ -288,6 +462,9 @@ fn a_resting_block_drawn_as_surface_is_one_region_without_holes() {
         inside, 0,
         "{inside} px of holes inside the water's silhouette"
     );
+    let (frayed, glints) = (ragged(&mask), speckles(&water, &mask));
+    eprintln!("block: {area} px, {frayed} ragged px, {glints} speckles");
+    assert!(glints <= 10, "{glints} isolated bright pixels on the block");
     // deep water absorbs red first: the middle of the block is bluish
     let centre = water.pixel(W / 2, H / 2);
     assert!(
@@ -324,6 +501,111 @@ fn an_opaque_box_in_front_hides_the_surface() {
         "{over_box} px of water drawn over the box in front of it"
     );
     assert!(around > 3000, "the water around the box covers {around} px");
+}
+
+#[test]
+fn a_bumpy_block_is_drawn_with_a_smooth_surface() {
+    let _gpu = GPU.lock().unwrap_or_else(|e| e.into_inner());
+    let mut scene = Scene::with(
+        Fluid::JitteredBlock,
+        &[View::fluid(FluidRender::surface())],
+        false,
+        false,
+    );
+    let water = scene.picture(0, true);
+    let dry = scene.picture(0, false);
+    let mask = water.differs(&dry, 6);
+    let glints = speckles(&water, &mask);
+    eprintln!("bumpy block: {} px, {glints} speckles", count(&mask));
+    assert!(
+        glints <= 10,
+        "{glints} isolated bright pixels on the bumpy block"
+    );
+}
+
+#[test]
+fn a_thin_stream_is_one_thread_with_a_clean_outline() {
+    let _gpu = GPU.lock().unwrap_or_else(|e| e.into_inner());
+    let mut scene = Scene::with(
+        Fluid::Stream,
+        &[View::fluid(FluidRender::surface())],
+        false,
+        false,
+    );
+    let water = scene.picture(0, true);
+    let dry = scene.picture(0, false);
+    let mask = water.differs(&dry, 6);
+    let (area, pieces, frayed) = (count(&mask), regions(&mask), ragged(&mask));
+    let glints = speckles(&water, &mask);
+    eprintln!("stream: {area} px, {pieces} regions, {frayed} ragged px, {glints} speckles");
+    // 40 spheres of 2.6 cm, 1.45 diameters apart: about 1.1 m of thread, ~10 px wide
+    assert!(area > 1500, "the stream covers {area} px");
+    assert_eq!(pieces, 1, "the stream falls apart into {pieces} pieces");
+    assert_eq!(holes(&mask), 0, "holes inside the stream");
+    assert!(
+        frayed * 20 < area,
+        "{frayed} ragged px on a stream of {area} px"
+    );
+    assert!(glints <= 4, "{glints} isolated bright pixels on the stream");
+}
+
+#[test]
+fn the_water_reflects_the_cameras_environment_map_at_grazing_angles() {
+    let _gpu = GPU.lock().unwrap_or_else(|e| e.into_inner());
+    // a red environment on one camera, none on the other (the sky); the same view
+    let red = LinearRgba::rgb(1.0, 0.0, 0.0);
+    let mut scene = Scene::with(
+        Fluid::Block,
+        &[
+            View {
+                fluid: Some(FluidRender::surface()),
+                environment: Some(red),
+            },
+            View::fluid(FluidRender::surface()),
+        ],
+        false,
+        true,
+    );
+    let env_water = scene.picture(0, true);
+    let env_dry = scene.picture(0, false);
+    let sky_water = scene.picture(1, true);
+    let sky_dry = scene.picture(1, false);
+    // with an unlit floor the environment map changes nothing but the water
+    assert_eq!(count(&env_dry.differs(&sky_dry, 0)), 0);
+    let mask = sky_water.differs(&sky_dry, 6);
+    // the block's top face is seen at ~75° from its normal (Schlick: F ≈ 0.24), its front
+    // face at ~30° (F ≈ 0.02): the upper fifth of the water's rows and its lower half
+    let rows: Vec<u32> = (0..H)
+        .filter(|&y| (0..W).any(|x| mask[(y * W + x) as usize]))
+        .collect();
+    let (top, bottom) = (rows[0] as f32, *rows.last().unwrap() as f32);
+    let span = bottom - top;
+    let (mut grazing, mut facing) = ((0.0, 0usize), (0.0, 0usize));
+    for i in (0..mask.len()).filter(|&i| mask[i] && all_around(&mask, i, 4, true)) {
+        let (x, y) = (i as u32 % W, i as u32 / W);
+        let (a, b) = (env_water.pixel(x, y), sky_water.pixel(x, y));
+        // how much redder the environment camera's water is (linear light): red up, green
+        // and blue down
+        let lin = |v: u8| Color::srgb_u8(v, v, v).to_linear().red;
+        let redder = (lin(a[0]) - lin(b[0])) + (lin(b[1]) - lin(a[1])) + (lin(b[2]) - lin(a[2]));
+        let t = (y as f32 - top) / span;
+        if t < 0.2 {
+            grazing = (grazing.0 + redder, grazing.1 + 1);
+        } else if t > 0.5 {
+            facing = (facing.0 + redder, facing.1 + 1);
+        }
+    }
+    assert!(grazing.1 > 300 && facing.1 > 1000, "{grazing:?} {facing:?}");
+    let (grazing, facing) = (grazing.0 / grazing.1 as f32, facing.0 / facing.1 as f32);
+    eprintln!("redder by {grazing:.3} on the top face, {facing:.3} on the front (0–3)");
+    assert!(
+        grazing > 0.2,
+        "the top face reflects the red environment by only {grazing:.3}"
+    );
+    assert!(
+        grazing > 3.0 * facing.max(0.01),
+        "the top face ({grazing:.3}) reflects no more than 3× the front ({facing:.3})"
+    );
 }
 
 #[test]

@@ -6,10 +6,12 @@
 //!    resolution, each fragment tested against the opaque depth;
 //! 2. depth: every particle as a sphere impostor into a float target of eye depth, nearest
 //!    wins (own depth buffer), fragments behind the opaque depth discarded;
-//! 3. smoothing: `smoothing_iterations` separable narrow-range passes (horizontal, vertical);
+//! 3. closing and smoothing: a depth-aware closing (horizontal, vertical) fills the gaps
+//!    between nearby spheres, then `smoothing_iterations` separable narrow-range passes;
 //! 4. composite: normals from the smoothed depth, absorption by thickness, Fresnel reflection
-//!    of the sky, refraction of a copy of the opaque colour, written into the main colour
-//!    target with the water's depth.
+//!    of the camera's environment map (its specular cubemap, when the camera has an
+//!    [`EnvironmentMapLight`]) or of the sky, refraction of a copy of the opaque colour,
+//!    written into the main colour target with the water's depth.
 
 use super::{
     ExtractedParticles, FluidRender, FluidRenderMode, FluidSurface, ParticleBuffer,
@@ -22,20 +24,24 @@ use bevy::core_pipeline::{
     core_3d::{CORE_3D_DEPTH_FORMAT, main_opaque_pass_3d, main_transparent_pass_3d},
     schedule::Core3d,
 };
+use bevy::light::EnvironmentMapLight;
 use bevy::mesh::VertexBufferLayout;
 use bevy::prelude::*;
 use bevy::render::{
-    Render, RenderStartup, RenderSystems,
+    Extract, ExtractSchedule, Render, RenderStartup, RenderSystems,
     camera::ExtractedCamera,
+    render_asset::RenderAssets,
     render_phase::TrackedRenderPass,
     render_resource::{
         binding_types::{
-            sampler, texture_2d, texture_depth_2d, texture_depth_2d_multisampled, uniform_buffer,
+            sampler, texture_2d, texture_cube, texture_depth_2d, texture_depth_2d_multisampled,
+            uniform_buffer,
         },
         *,
     },
     renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery},
-    texture::{CachedTexture, TextureCache},
+    sync_world::RenderEntity,
+    texture::{CachedTexture, FallbackImage, GpuImage, TextureCache},
     view::{
         ExtractedView, Msaa, ViewDepthTexture, ViewTarget, ViewUniform, ViewUniformOffset,
         ViewUniforms,
@@ -49,6 +55,7 @@ pub(super) fn build(render_app: &mut SubApp) {
         .init_resource::<SpecializedRenderPipelines<FluidPipelines>>()
         .init_resource::<FluidUniforms>()
         .add_systems(RenderStartup, init_pipelines)
+        .add_systems(ExtractSchedule, extract_environment_maps)
         .add_systems(
             Render,
             (
@@ -95,7 +102,63 @@ struct FluidUniform {
     thickness_scale_factor: f32,
     /// Particle radius (m).
     particle_radius: f32,
-    _pad: f32,
+    /// The environment map's intensity (cd/m²), 0 when the view reflects the sky instead.
+    env_intensity: f32,
+    /// Rotation from world to environment-map directions (a quaternion, xyzw).
+    env_rotation: Vec4,
+}
+
+/// The environment map a fluid camera reflects: its [`EnvironmentMapLight`]'s specular
+/// cubemap, extracted onto the render-world view.
+#[derive(Component, Clone)]
+struct FluidEnvironment {
+    specular: AssetId<Image>,
+    intensity: f32,
+    rotation: Quat,
+}
+
+/// The view's environment cubemap, once it is on the GPU (and is a cubemap).
+fn cubemap<'a>(
+    env: Option<&FluidEnvironment>,
+    images: &'a RenderAssets<GpuImage>,
+) -> Option<&'a GpuImage> {
+    env.and_then(|e| images.get(e.specular)).filter(|image| {
+        image
+            .texture_view_descriptor
+            .as_ref()
+            .and_then(|d| d.dimension)
+            == Some(TextureViewDimension::Cube)
+    })
+}
+
+/// The fluid cameras of the main world, with their environment maps.
+type FluidCameras<'w, 's> = Query<
+    'w,
+    's,
+    (RenderEntity, Option<&'static EnvironmentMapLight>),
+    (With<Camera3d>, With<FluidRender>),
+>;
+
+/// Copies the environment map of every fluid camera that has one, and removes it from those
+/// that no longer do.
+fn extract_environment_maps(mut commands: Commands, cameras: Extract<FluidCameras>) {
+    for (entity, env) in &cameras {
+        let Ok(mut view) = commands.get_entity(entity) else {
+            continue;
+        };
+        match env {
+            Some(env) => {
+                view.insert(FluidEnvironment {
+                    specular: env.specular_map.id(),
+                    intensity: env.intensity,
+                    rotation: env.rotation,
+                });
+            }
+            None => {
+                view.remove::<FluidEnvironment>();
+            }
+        }
+    }
 }
 
 /// The uniforms of all fluid views this frame.
@@ -126,6 +189,7 @@ struct FluidViewPipelines {
     depth: CachedRenderPipelineId,
     thickness: CachedRenderPipelineId,
     smooth: [CachedRenderPipelineId; 2],
+    close: [CachedRenderPipelineId; 2],
     composite: CachedRenderPipelineId,
     write_depth: CachedRenderPipelineId,
 }
@@ -139,8 +203,8 @@ struct FluidPipelines {
     splat_layout: [BindGroupLayoutDescriptor; 2],
     /// view + fluid uniform + fluid depth
     smooth_layout: BindGroupLayoutDescriptor,
-    /// view + fluid uniform + fluid depth + thickness + scene + opaque depth + sampler;
-    /// [single-sampled, multisampled]
+    /// view + fluid uniform + fluid depth + thickness + scene + opaque depth + sampler +
+    /// environment cubemap; [single-sampled, multisampled]
     composite_layout: [BindGroupLayoutDescriptor; 2],
     sampler: Sampler,
     particles_shader: Handle<Shader>,
@@ -157,6 +221,7 @@ enum FluidPipelineKey {
     Depth { samples: u32 },
     Thickness { samples: u32 },
     Smooth { vertical: bool },
+    Close { vertical: bool },
     Composite { format: TextureFormat, samples: u32 },
     WriteDepth { samples: u32 },
 }
@@ -203,6 +268,7 @@ fn init_pipelines(
                     filtered(),
                     texture_depth_2d(),
                     sampler(SamplerBindingType::Filtering),
+                    texture_cube(TextureSampleType::Float { filterable: true }),
                 ),
             ),
         ),
@@ -218,6 +284,7 @@ fn init_pipelines(
                     filtered(),
                     texture_depth_2d_multisampled(),
                     sampler(SamplerBindingType::Filtering),
+                    texture_cube(TextureSampleType::Float { filterable: true }),
                 ),
             ),
         ),
@@ -398,6 +465,18 @@ impl SpecializedRenderPipeline for FluidPipelines {
                 }),
                 ..default()
             },
+            FluidPipelineKey::Close { vertical } => RenderPipelineDescriptor {
+                label: Some("bevy_sph surface close".into()),
+                layout: vec![self.smooth_layout.clone()],
+                vertex: self.fullscreen.clone(),
+                fragment: Some(FragmentState {
+                    shader: self.smooth_shader.clone(),
+                    entry_point: Some(if vertical { "close_y" } else { "close_x" }.into()),
+                    targets: target(FLUID_DEPTH_FORMAT, None),
+                    ..default()
+                }),
+                ..default()
+            },
             FluidPipelineKey::Composite { format, samples } => RenderPipelineDescriptor {
                 label: Some("bevy_sph surface composite".into()),
                 layout: vec![self.composite_layout[ms(samples)].clone()],
@@ -475,6 +554,10 @@ fn prepare_pipelines(
                 get(FluidPipelineKey::Smooth { vertical: false }),
                 get(FluidPipelineKey::Smooth { vertical: true }),
             ],
+            close: [
+                get(FluidPipelineKey::Close { vertical: false }),
+                get(FluidPipelineKey::Close { vertical: true }),
+            ],
             composite: get(FluidPipelineKey::Composite { format, samples }),
             write_depth: get(FluidPipelineKey::WriteDepth { samples }),
         };
@@ -550,12 +633,13 @@ fn prepare_uniforms(
     device: Res<RenderDevice>,
     queue: Res<RenderQueue>,
     particles: Res<ExtractedParticles>,
-    views: Query<(Entity, &FluidRender)>,
+    images: Res<RenderAssets<GpuImage>>,
+    views: Query<(Entity, &FluidRender, Option<&FluidEnvironment>)>,
 ) {
     let buffer = &mut uniforms.0;
     buffer.clear();
     let r = particles.particle_radius;
-    for (entity, fluid) in &views {
+    for (entity, fluid, env) in &views {
         let s: &FluidSurface = &fluid.surface;
         let absorb = s.absorption_color.to_linear();
         // transmittance c over 1/scale metres: T = c^(t·scale) = exp(ln(c)·scale·t)
@@ -579,7 +663,13 @@ fn prepare_uniforms(
             max_filter_pixels: FluidSurface::MAX_FILTER_PIXELS as f32,
             thickness_scale_factor: 1.0 / THICKNESS_DOWNSCALE as f32,
             particle_radius: r,
-            _pad: 0.0,
+            // the sky until the cubemap is on the GPU
+            env_intensity: match (env, cubemap(env, &images)) {
+                (Some(e), Some(_)) => e.intensity.max(0.0),
+                _ => 0.0,
+            },
+            // as Bevy's light probes: the inverse of the map's world rotation
+            env_rotation: env.map_or(Vec4::W, |e| Vec4::from(e.rotation.inverse())),
         };
         let offset = buffer.push(&u);
         commands.entity(entity).insert(FluidUniformOffset(offset));
@@ -637,6 +727,7 @@ type FluidViewQuery = (
     &'static FluidViewPipelines,
     &'static FluidUniformOffset,
     Option<&'static FluidViewTextures>,
+    Option<&'static FluidEnvironment>,
 );
 
 #[allow(clippy::too_many_arguments)]
@@ -647,9 +738,11 @@ fn draw_fluid(
     view_uniforms: Res<ViewUniforms>,
     fluid_uniforms: Res<FluidUniforms>,
     particles: Res<ParticleBuffer>,
+    images: Res<RenderAssets<GpuImage>>,
+    fallback: Res<FallbackImage>,
     mut ctx: RenderContext,
 ) {
-    let (camera, target, depth, view_offset, fluid, ids, fluid_offset, textures) =
+    let (camera, target, depth, view_offset, fluid, ids, fluid_offset, textures, env) =
         view.into_inner();
     let (Some(pipelines), Some(instances)) = (pipelines, particles.buffer.as_ref()) else {
         return;
@@ -700,6 +793,8 @@ fn draw_fluid(
         Some(thickness_pipeline),
         Some(smooth_x),
         Some(smooth_y),
+        Some(close_x),
+        Some(close_y),
         Some(composite_pipeline),
         Some(write_depth),
     ) = (
@@ -707,6 +802,8 @@ fn draw_fluid(
         get(ids.thickness),
         get(ids.smooth[0]),
         get(ids.smooth[1]),
+        get(ids.close[0]),
+        get(ids.close[1]),
         get(ids.composite),
         get(ids.write_depth),
     )
@@ -733,6 +830,8 @@ fn draw_fluid(
         )
     });
     let iterations = fluid.surface.smoothing_iterations.min(16) as usize;
+    // the environment's specular cubemap, or a placeholder the shader does not read
+    let env_map = cubemap(env, &images).map_or(&fallback.cube.texture_view, |i| &i.texture_view);
     // after 2·iterations ping-pong passes the result is back in depth[0]
     let composite_group = device.create_bind_group(
         "bevy_sph composite",
@@ -745,6 +844,7 @@ fn draw_fluid(
             &textures.scene.default_view,
             depth.view(),
             &pipelines.sampler,
+            env_map,
         )),
     );
 
@@ -790,12 +890,14 @@ fn draw_fluid(
         pass.set_vertex_buffer(0, instances.slice(..));
         pass.draw(0..4, 0..count);
     }
-    // 3. smoothing: 0 → 1 (horizontal), 1 → 0 (vertical)
-    for _ in 0..iterations {
-        for (src, pipeline) in [(0, smooth_x), (1, smooth_y)] {
+    // 3. closing, then smoothing: 0 → 1 (horizontal), 1 → 0 (vertical)
+    let closing = [(0, close_x), (1, close_y)];
+    let smoothing = [(0, smooth_x), (1, smooth_y)];
+    for passes in std::iter::once(closing).chain(std::iter::repeat_n(smoothing, iterations)) {
+        for (src, pipeline) in passes {
             let color = clear_target(&textures.depth[1 - src].default_view);
             let mut pass =
-                ctx.begin_tracked_render_pass(no_depth_pass("bevy_sph surface smooth", &color));
+                ctx.begin_tracked_render_pass(no_depth_pass("bevy_sph surface smoothing", &color));
             set_viewport(&mut pass, camera, 1);
             pass.set_render_pipeline(pipeline);
             pass.set_bind_group(0, &smooth_groups[src], &offsets);

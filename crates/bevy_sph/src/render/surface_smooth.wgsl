@@ -5,8 +5,16 @@
 // silhouettes stay sharp while the bumps of the spheres are smoothed away. The range is taken
 // around the plane through z0 with the local slope (estimated from two neighbours), so that a
 // surface seen at a grazing angle is smoothed as a surface and not cut into terraces. The
-// filter's pixel radius is the world smoothing radius projected at z0. Also `write_depth`: the smoothed
-// water's depth into the view's depth buffer.
+// filter's pixel radius is the world smoothing radius projected at z0.
+//
+// `close_x` / `close_y`, run once before the smoothing: a depth-aware closing of the splat.
+// An empty pixel between two pieces of water on the same row (column), nearer to each other
+// than the smoothing radius and at depths within the narrow range of each other, takes the
+// depth interpolated between them: the gaps between the spheres of a thin stream and the
+// notches between them on a silhouette fill, while nothing grows outward (an empty pixel with
+// water on one side only stays empty).
+//
+// Also `write_depth`: the smoothed water's depth into the view's depth buffer.
 #import bevy_render::view::View
 #import bevy_core_pipeline::fullscreen_vertex_shader::FullscreenVertexOutput
 
@@ -22,7 +30,8 @@ struct Fluid {
     max_filter_pixels: f32,
     thickness_scale_factor: f32,
     particle_radius: f32,
-    _pad: f32,
+    env_intensity: f32,
+    env_rotation: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> view: View;
@@ -90,6 +99,52 @@ fn smooth_along(pixel: vec2<i32>, step: vec2<i32>) -> f32 {
         weight += w;
     }
     return z0 + sum / weight;
+}
+
+// The first water within `reach` pixels of `pixel` along `step` (`x`: its distance, 0 when
+// none; `y`: its depth).
+fn first_water(pixel: vec2<i32>, step: vec2<i32>, reach: i32) -> vec2<f32> {
+    for (var i = 1; i <= reach; i++) {
+        let z = load_depth(pixel + step * i);
+        if z > 0.0 {
+            return vec2<f32>(f32(i), z);
+        }
+    }
+    return vec2<f32>(0.0);
+}
+
+fn close_along(pixel: vec2<i32>, step: vec2<i32>) -> f32 {
+    let z0 = load_depth(pixel);
+    if z0 > 0.0 {
+        return z0;
+    }
+    let reach = i32(fluid.max_filter_pixels * 0.5);
+    let a = first_water(pixel, step, reach);
+    if a.x == 0.0 {
+        return 0.0;
+    }
+    let b = first_water(pixel, -step, reach);
+    if b.x == 0.0 {
+        return 0.0;
+    }
+    // the gap, against the smoothing radius projected at the nearer side's depth
+    let z = min(a.y, b.y);
+    let pixels_per_metre = view.clip_from_view[1][1] * 0.5 * view.viewport.w / clip_w(z);
+    let gap = a.x + b.x - 1.0;
+    if gap > fluid.smoothing_radius * pixels_per_metre || abs(a.y - b.y) > fluid.depth_range {
+        return 0.0;
+    }
+    return mix(a.y, b.y, a.x / (a.x + b.x));
+}
+
+@fragment
+fn close_x(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
+    return vec4<f32>(close_along(vec2<i32>(in.position.xy), vec2<i32>(1, 0)), 0.0, 0.0, 1.0);
+}
+
+@fragment
+fn close_y(in: FullscreenVertexOutput) -> @location(0) vec4<f32> {
+    return vec4<f32>(close_along(vec2<i32>(in.position.xy), vec2<i32>(0, 1)), 0.0, 0.0, 1.0);
 }
 
 @fragment

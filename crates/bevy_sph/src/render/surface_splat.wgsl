@@ -16,7 +16,8 @@ struct Fluid {
     max_filter_pixels: f32,
     thickness_scale_factor: f32,
     particle_radius: f32,
-    _pad: f32,
+    env_intensity: f32,
+    env_rotation: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> view: View;
