@@ -200,8 +200,12 @@ fn markdown(adapter: &str, software: bool, rows: &[Row], skipped: &[String], ste
             md.push_str(&format!("- {s}\n"));
         }
     }
+    md.push_str(SWITCH);
     md
 }
+
+/// The page's description of the backend switch, the plugin's read-back and its faults.
+const SWITCH: &str = include_str!("gpu_switch.md");
 
 /// Runs the benchmark: options `--markdown PATH` (default `docs/gpu.md`), `--steps N`
 /// (default 10), `--budget SECONDS` per run (default 120), `--no-cpu`.

@@ -95,7 +95,9 @@
 //!
 //! # Not implemented (refused by name, see [`check_supported`])
 //!
-//! Opt-in effects ([`GpuError::UnsupportedEffect`] with the effect's name), the Müller 2003
+//! Opt-in effects other than a `Viscosity` effect of the standard model (which runs as the
+//! settings' viscosity with its ν) ([`GpuError::UnsupportedEffect`] with the effect's name),
+//! custom forces, the Müller 2003
 //! solver ([`GpuError::UnsupportedSolver`]), the Müller 2003 kernel set, the `MullerLaplacian`
 //! viscosity, analytic colliders and more than
 //! [`params::MAX_KILL_VOLUMES`] kill volumes ([`GpuError::Unsupported`]). The CPU's

@@ -9,6 +9,7 @@ use crate::params::{MAX_KILL_VOLUMES, Params, slot};
 use crate::pipelines::{Pass, Pipelines, SCAN_BLOCK, groups};
 use glam::Vec3;
 use sph::boundary::{Boundaries, BoundaryId, BoundarySet};
+use sph::effects::EffectSpec;
 use sph::emitter::{EmitterState, KillVolume};
 use sph::guards::StepGuards;
 use sph::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
@@ -203,8 +204,16 @@ impl std::fmt::Debug for GpuWorld {
 /// not.
 pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
     let s = world.settings();
-    if let Some(e) = world.effects().first() {
+    // a standard explicit viscosity effect is the settings' viscosity with its own ν
+    if let Some(e) = world
+        .effects()
+        .iter()
+        .find(|e| standard_viscosity(e).is_none())
+    {
         return Err(GpuError::UnsupportedEffect(e.kind().name().to_string()));
+    }
+    if world.effects_have_custom_forces() {
+        return Err(GpuError::Unsupported("custom forces (CustomForce)".into()));
     }
     if let Some((name, _)) = world.custom_forces().first() {
         return Err(GpuError::UnsupportedEffect(format!(
@@ -575,8 +584,10 @@ impl GpuWorld {
         let acoustic = self
             .sound_speed()
             .map_or(f32::INFINITY, |c| cfl * d / c.max(1.0e-6));
+        // ν of the viscosity in force (the settings' or a standard viscosity effect's)
+        let nu = self.params.step[2] / (10.0 * self.params.kern[2]);
         let viscous = if self.params.step[2] > 0.0 {
-            VISCOUS_NUMBER * d * d / self.settings.kinematic_viscosity
+            VISCOUS_NUMBER * d * d / nu
         } else {
             f32::INFINITY
         };
@@ -1252,6 +1263,18 @@ impl GpuWorld {
     }
 }
 
+/// ν of a `Viscosity` effect of the standard model (the GPU's explicit viscosity), if `e` is
+/// one.
+fn standard_viscosity(e: &EffectSpec) -> Option<f32> {
+    match e {
+        EffectSpec::Viscosity {
+            model: ViscosityModel::Standard,
+            kinematic_viscosity,
+        } => Some(*kinematic_viscosity),
+        _ => None,
+    }
+}
+
 /// The uniform block of a world, without the per-step values (n, dt).
 fn base_params(
     s: &SimulationSettings,
@@ -1268,10 +1291,13 @@ fn base_params(
         KernelKind::WendlandC2 => (1, 21.0 / (2.0 * pi * h3), 0.0),
         _ => (0, 8.0 / (pi * h3), 48.0 / (pi * h3)),
     };
-    let viscosity = world
+    let nu = world
         .base_viscosity()
         .filter(|v| v.model == ViscosityModel::Standard)
-        .map_or(0.0, |v| 10.0 * v.kinematic_viscosity * volume);
+        .map(|v| v.kinematic_viscosity)
+        .or_else(|| world.effects().iter().find_map(standard_viscosity))
+        .unwrap_or(0.0);
+    let viscosity = 10.0 * nu * volume;
     let separation = if guards.limits_separation() {
         guards.max_separation_speed
     } else {

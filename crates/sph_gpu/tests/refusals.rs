@@ -29,6 +29,27 @@ fn a_supported_scene_passes() {
 }
 
 #[test]
+fn a_standard_viscosity_effect_runs_and_another_model_is_refused() {
+    let mut w = world_with(SimulationSettings::default());
+    w.add_effect(EffectSpec::Viscosity {
+        model: ViscosityModel::Standard,
+        kinematic_viscosity: 1.0e-3,
+    })
+    .expect("valid effect");
+    assert_eq!(check_supported(&w), Ok(()));
+    let mut w = world_with(SimulationSettings::default());
+    w.add_effect(EffectSpec::Viscosity {
+        model: ViscosityModel::MullerLaplacian,
+        kinematic_viscosity: 1.0e-3,
+    })
+    .expect("valid effect");
+    assert_eq!(
+        check_supported(&w),
+        Err(GpuError::UnsupportedEffect("Viscosity".into()))
+    );
+}
+
+#[test]
 fn effects_are_refused_by_name() {
     let mut w = world_with(SimulationSettings::default());
     w.add_effect(EffectSpec::SurfaceTension {
