@@ -29,7 +29,7 @@ fn app(radius: f32, solver: SolverKind) -> App {
     let mut app = common::headless_asset_app(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets"));
     app.insert_resource(SphSettings {
         particle_radius: radius,
-        solver,
+        solver: solver.default_settings(),
         ..default()
     })
     .add_plugins(SphPlugin::default())

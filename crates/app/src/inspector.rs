@@ -12,6 +12,7 @@ use crate::scenes::{ActiveScene, PendingRadius, SceneKind, SpoutEmitter};
 use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
+use bevy_sph::core::settings::SolverSettings;
 use bevy_sph::prelude::*;
 use bevy_sph::{KernelKind, TimeStepMode, ViscosityModel};
 
@@ -147,15 +148,18 @@ fn inspector(
                         })
                         .response
                         .on_hover_text(
-                            "auto: the GPU on a hardware adapter when every part of the scene                              runs there; gpu: the GPU whenever it can (else the CPU, saying why)",
+                            "auto: the GPU on a hardware adapter when every part of the scene \
+                             runs there; gpu: the GPU whenever it can (else the CPU, saying why)",
                         );
+                    let mut kind = d.solver_kind();
                     egui::ComboBox::from_label("pressure solver")
-                        .selected_text(solver_name(d.solver))
+                        .selected_text(solver_name(kind))
                         .show_ui(ui, |ui| {
                             for s in SolverKind::ALL {
-                                ui.selectable_value(&mut d.solver, s, solver_name(s));
+                                ui.selectable_value(&mut kind, s, solver_name(s));
                             }
                         });
+                    d.set_solver_kind(kind);
                     egui::ComboBox::from_label("kernel")
                         .selected_text(format!("{:?}", d.kernel))
                         .show_ui(ui, |ui| {
@@ -167,51 +171,59 @@ fn inspector(
                                 ui.selectable_value(&mut d.kernel, k, format!("{k:?}"));
                             }
                         });
-                    match d.solver {
-                        SolverKind::Muller2003 => {
-                            number(
-                                ui,
-                                "gas constant k (Pa)",
-                                &mut d.gas_constant,
-                                10.0,
-                                -1e7..=1e7,
-                            );
+                    match &mut d.solver {
+                        SolverSettings::Muller2003 {
+                            gas_constant,
+                            negative_pressure,
+                        } => {
+                            number(ui, "gas constant k (Pa)", gas_constant, 10.0, -1e7..=1e7);
                             ui.checkbox(
-                                &mut d.negative_pressure,
+                                negative_pressure,
                                 "negative pressures (the report's p = k(ρ−ρ0))",
                             );
                         }
-                        SolverKind::Wcsph => {
-                            number(ui, "stiffness B (Pa)", &mut d.stiffness, 1000.0, -1e9..=1e9);
-                            number(ui, "exponent γ", &mut d.exponent, 0.1, -100.0..=100.0);
+                        SolverSettings::Wcsph {
+                            stiffness,
+                            exponent,
+                        } => {
+                            number(ui, "stiffness B (Pa)", stiffness, 1000.0, -1e9..=1e9);
+                            number(ui, "exponent γ", exponent, 0.1, -100.0..=100.0);
                         }
-                        SolverKind::Dfsph => {
+                        SolverSettings::Dfsph {
+                            max_density_error_pct,
+                            min_iterations,
+                            max_iterations,
+                            divergence_solve,
+                            max_divergence_error_pct,
+                            max_divergence_iterations,
+                            warm_start,
+                        } => {
                             number(
                                 ui,
                                 "density tolerance (%)",
-                                &mut d.max_density_error_pct,
+                                max_density_error_pct,
                                 0.001,
                                 -10.0..=100.0,
                             );
-                            int(ui, "min iterations", &mut d.min_iterations, 0..=1000);
-                            int(ui, "max iterations", &mut d.max_iterations, 0..=10_000);
-                            ui.checkbox(&mut d.divergence_solve, "divergence solve");
-                            if d.divergence_solve {
+                            int(ui, "min iterations", min_iterations, 0..=1000);
+                            int(ui, "max iterations", max_iterations, 0..=10_000);
+                            ui.checkbox(divergence_solve, "divergence solve");
+                            if *divergence_solve {
                                 number(
                                     ui,
                                     "divergence tolerance (%)",
-                                    &mut d.max_divergence_error_pct,
+                                    max_divergence_error_pct,
                                     0.01,
                                     -10.0..=100.0,
                                 );
                                 int(
                                     ui,
                                     "max divergence iterations",
-                                    &mut d.max_divergence_iterations,
+                                    max_divergence_iterations,
                                     0..=10_000,
                                 );
                             }
-                            ui.checkbox(&mut d.warm_start, "warm start");
+                            ui.checkbox(warm_start, "warm start");
                         }
                     }
                 });
@@ -774,7 +786,10 @@ mod tests {
             ),
             (|s| s.rest_density = 0.0, "rest_density"),
             (|s| s.particle_radius = -0.01, "particle_radius"),
-            (|s| s.max_density_error_pct = -0.1, "max_density_error"),
+            (
+                |s| s.solver = SolverSettings::dfsph(-0.1),
+                "max_density_error",
+            ),
             (
                 |s| {
                     s.time_step = TimeStepMode::Cfl {

@@ -6,6 +6,7 @@ use bevy::gltf::GltfAssetLabel;
 use bevy::prelude::*;
 use bevy::world_serialization::{WorldAssetRoot, WorldInstanceReady};
 use bevy_sph::core::emitter::FluidBlock;
+use bevy_sph::core::settings::{Aabb, SolverSettings};
 use bevy_sph::prelude::*;
 use bevy_sph::{EffectSpec, TimeStepMode, ViscosityModel};
 
@@ -140,16 +141,14 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             max_particles: 8000,
             // the viscosity is declared in `scene_effects`
             viscosity: ViscosityModel::None,
-            solver: SolverKind::Dfsph,
-            max_density_error_pct: 0.05,
+            solver: SolverSettings::dfsph(0.05),
             time_step: TimeStepMode::Cfl {
                 cfl: 0.4,
                 dt_min: 1.0e-5,
                 dt_max: 4.0e-3,
             },
             // water that falls off the table is recycled
-            domain_min: Vec3::new(-2.5, 0.6, -2.5),
-            domain_max: Vec3::new(2.5, 3.0, 2.5),
+            domain: Aabb::new(Vec3::new(-2.5, 0.6, -2.5), Vec3::new(2.5, 3.0, 2.5)),
             max_substeps: 40,
             ..default()
         },
@@ -158,15 +157,13 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
             max_particles: 8000,
             // the viscosity is declared in `scene_effects`
             viscosity: ViscosityModel::None,
-            solver: SolverKind::Dfsph,
-            max_density_error_pct: 0.05,
+            solver: SolverSettings::dfsph(0.05),
             time_step: TimeStepMode::Cfl {
                 cfl: 0.4,
                 dt_min: 1.0e-5,
                 dt_max: 5.0e-3,
             },
-            domain_min: Vec3::splat(-1.0),
-            domain_max: Vec3::splat(1.0),
+            domain: Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0)),
             max_substeps: 40,
             ..default()
         },
@@ -196,7 +193,7 @@ pub fn settings_for(kind: SceneKind, overrides: &SceneOverrides) -> SphSettings 
         s.max_particles = n;
     }
     if let Some(solver) = overrides.solver {
-        s.solver = solver;
+        s.set_solver_kind(solver);
     }
     if let Some(backend) = overrides.backend {
         s.backend = backend;
@@ -529,7 +526,7 @@ mod tests {
                 scene_file: None,
             };
             let s = settings_for(k, &o);
-            assert_eq!((s.max_particles, s.solver), (123, SolverKind::Wcsph));
+            assert_eq!((s.max_particles, s.solver_kind()), (123, SolverKind::Wcsph));
             assert_eq!(s.backend, bevy_sph::Backend::Cpu);
         }
     }

@@ -1,9 +1,10 @@
 //! Opt-in effects: [`SphEffects`], the list a scene declares (viscosity, XSPH, surface tension
 //! and adhesion, vorticity confinement, boundary friction), as a `Reflect` resource.
 //!
-//! The core's [`EffectSpec`] is plain serde data (the core has no Bevy); [`EffectSpec`] is its
-//! mirror with the same variants and fields, and converts both ways. What is not declared
-//! costs nothing: no pass over the particles, no buffer, no system.
+//! The list holds the core's own [`EffectSpec`]s (reflectable through the core's
+//! `bevy_reflect` feature): the same type as a scene file's `effects`. A game that declares
+//! nothing gets [`SphEffects::game_water`]. What is not declared costs nothing: no pass over
+//! the particles, no buffer, no system.
 
 use crate::fluid::FluidParticles;
 use bevy::prelude::*;

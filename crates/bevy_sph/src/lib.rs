@@ -145,7 +145,7 @@
 //! (local −Z) at `speed`: `rate: None` is a full stream at rest density, `Some(n)` at most n
 //! particles per second. A [`FluidKillVolume`] removes the particles in an axis-aligned box
 //! around its entity (scaled; rotation ignored), and so does leaving the domain box
-//! (`domain_min`, `domain_max`). Emission stops at [`SphSettings::max_particles`] and resumes
+//! ([`SphSettings::domain`]). Emission stops at [`SphSettings::max_particles`] and resumes
 //! as particles are removed. [`FluidParticles::world_mut`] adds fluid directly (`fill_block`,
 //! `add_particles`), within the same budget.
 //!
@@ -168,7 +168,7 @@
 //!
 //! ## Settings
 //!
-//! [`SphSettings`] holds the numerics: the solver ([`SolverKind::Dfsph`], the default, is
+//! [`SphSettings`] holds the numerics: the solver (the core's [`SolverSettings`](crate::core::settings::SolverSettings): DFSPH, the default, is
 //! incompressible to `max_density_error_pct`; `Wcsph` and `Muller2003` are compressible), the
 //! kernel, particle radius, viscosity, budget and time-step mode; [`SphGravity`] the gravity.
 //! Changes apply at the next fixed step. The fluid is built from the settings present when the
@@ -198,11 +198,12 @@
 //!
 //! ```
 //! use bevy::prelude::*;
+//! use bevy_sph::core::settings::SolverSettings;
 //! use bevy_sph::{TimeStepMode, prelude::*};
 //!
 //! let settings = SphSettings {
-//!     solver: SolverKind::Dfsph,
-//!     max_density_error_pct: 0.05,
+//!     // the core's solver settings: DFSPH at 0.05 % mean density error
+//!     solver: SolverSettings::dfsph(0.05),
 //!     particle_radius: 0.004,
 //!     kinematic_viscosity: 1.0e-3,
 //!     time_step: TimeStepMode::Cfl { cfl: 0.4, dt_min: 1.0e-5, dt_max: 2.0e-3 },
@@ -226,12 +227,14 @@
 //!
 //! ## Effects
 //!
-//! Pressure and gravity always act; everything else is opt-in, and what is not declared costs
-//! nothing (no pass over the particles, no buffer, no system). [`SphEffects`] lists the effects
-//! ([`EffectSpec`], the `Reflect` mirror of the core's
-//! [`EffectSpec`](crate::core::effects::EffectSpec)); declare them with
-//! [`SphPlugin::with_effect`] or edit the resource at run time: changes apply at the next fixed
-//! step, a list that does not validate is refused whole (the effects in force stay, the reason
+//! Pressure and gravity always act; everything else is declared, and what is not declared
+//! costs nothing (no pass over the particles, no buffer, no system). [`SphEffects`] lists the
+//! effects (the core's [`EffectSpec`]); a game that declares nothing gets
+//! [`SphEffects::game_water`] (viscosity, surface tension with adhesion, wall friction), which
+//! [`SphPlugin::with_effects`] or [`SphPlugin::without_effects`] replace. Declare more with
+//! [`SphPlugin::with_effect`] or edit the resource at run time; a program's own forces are
+//! [`CustomForce`](crate::core::effects::custom::CustomForce)s added to the world. Changes
+//! apply at the next fixed step, a list that does not validate is refused whole (the effects in force stay, the reason
 //! is in [`FluidParticles::effects_error`]). At most one bulk viscosity (`Viscosity` or
 //! `ImplicitViscosity`) may be declared, and one that is replaces the settings' `viscosity`
 //! (which is shorthand for a `Viscosity` effect). Each effect's time per fixed step is in
@@ -243,7 +246,9 @@
 //! use bevy_sph::core::effects::EffectKind;
 //! use bevy_sph::{EffectSpec, ViscosityModel, prelude::*};
 //!
+//! // a viscosity and surface tension only (the default game water also has wall friction)
 //! let plugin = SphPlugin::default()
+//!     .without_effects()
 //!     .with_effect(EffectSpec::Viscosity { model: ViscosityModel::Standard, kinematic_viscosity: 1e-3 })
 //!     .with_effect(EffectSpec::SurfaceTension { surface_tension: 0.0728, adhesion: 0.5 });
 //! let mut app = App::new();

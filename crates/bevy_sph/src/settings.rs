@@ -21,7 +21,10 @@ pub use sph::settings::TimeStepMode;
 /// How viscosity is modelled: the core's [`ViscosityModel`].
 pub use sph::settings::ViscosityModel;
 
-/// Everything that defines the fluid and its numerics, flat so an inspector can show it.
+/// Everything that defines the fluid and its numerics, in the core's own types: the solver
+/// is the core's [`SolverSettings`] (its kind and parameters), the kernel, viscosity model and
+/// step control the core's enums, so an inspector edits exactly what the core runs. It is
+/// [`SimulationSettings`] without gravity (that is [`SphGravity`]) and with the step guard.
 ///
 /// Changes are applied at the next fixed step; invalid values are refused (the previous ones
 /// stay in force) and the reason is kept in [`crate::FluidParticles::settings_error`]. The
@@ -29,8 +32,9 @@ pub use sph::settings::ViscosityModel;
 #[derive(Resource, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Resource)]
 pub struct SphSettings {
-    /// Pressure solver.
-    pub solver: SolverKind,
+    /// Pressure solver and its parameters (`SolverKind::default_settings()` gives one kind's
+    /// defaults).
+    pub solver: SolverSettings,
     /// Smoothing kernel.
     pub kernel: KernelKind,
     /// Particle radius r (m); spacing 2r. Applies on reset.
@@ -43,36 +47,12 @@ pub struct SphSettings {
     pub viscosity: ViscosityModel,
     /// Kinematic viscosity ν (m²/s).
     pub kinematic_viscosity: f32,
-    /// Müller 2003: gas constant k (m²/s²).
-    pub gas_constant: f32,
-    /// Müller 2003: keep negative pressures.
-    pub negative_pressure: bool,
-    /// WCSPH: stiffness B (Pa).
-    pub stiffness: f32,
-    /// WCSPH: exponent γ.
-    pub exponent: f32,
-    /// DFSPH: density tolerance (mean compression, %).
-    pub max_density_error_pct: f32,
-    /// DFSPH: fewest density iterations.
-    pub min_iterations: u32,
-    /// DFSPH: most density iterations.
-    pub max_iterations: u32,
-    /// DFSPH: run the divergence solve.
-    pub divergence_solve: bool,
-    /// DFSPH: divergence tolerance (%).
-    pub max_divergence_error_pct: f32,
-    /// DFSPH: most divergence iterations.
-    pub max_divergence_iterations: u32,
-    /// DFSPH: warm start.
-    pub warm_start: bool,
     /// Substep control.
     pub time_step: TimeStepMode,
     /// Most fluid particles (emitters stop at it).
     pub max_particles: usize,
     /// Particles leaving this box are removed.
-    pub domain_min: Vec3,
-    /// Upper corner of the domain.
-    pub domain_max: Vec3,
+    pub domain: Aabb,
     /// Most substeps per fixed step.
     pub max_substeps: u32,
     /// Step guard: the most speed the pressure solve may give a particle (m/s);
@@ -94,25 +74,6 @@ impl Default for SphSettings {
 impl SphSettings {
     /// The core settings these stand for, with gravity `gravity`.
     pub fn to_core(&self, gravity: Vec3) -> SimulationSettings {
-        let solver = match self.solver {
-            SolverKind::Muller2003 => SolverSettings::Muller2003 {
-                gas_constant: self.gas_constant,
-                negative_pressure: self.negative_pressure,
-            },
-            SolverKind::Wcsph => SolverSettings::Wcsph {
-                stiffness: self.stiffness,
-                exponent: self.exponent,
-            },
-            SolverKind::Dfsph => SolverSettings::Dfsph {
-                max_density_error_pct: self.max_density_error_pct,
-                min_iterations: self.min_iterations,
-                max_iterations: self.max_iterations,
-                divergence_solve: self.divergence_solve,
-                max_divergence_error_pct: self.max_divergence_error_pct,
-                max_divergence_iterations: self.max_divergence_iterations,
-                warm_start: self.warm_start,
-            },
-        };
         SimulationSettings {
             particle_radius: self.particle_radius,
             support_factor: self.support_factor,
@@ -121,108 +82,53 @@ impl SphSettings {
             viscosity: self.viscosity,
             gravity,
             kernel: self.kernel,
-            solver,
+            solver: self.solver,
             time_step: self.time_step,
             max_particles: self.max_particles,
-            domain: Aabb::new(self.domain_min, self.domain_max),
+            domain: self.domain,
             max_substeps: self.max_substeps,
             backend: self.backend,
         }
     }
 
-    /// The plugin's view of core settings (gravity is kept separately in [`SphGravity`]).
+    /// The plugin's view of core settings (gravity is kept separately in [`SphGravity`]; the
+    /// step guard at its default).
     pub fn from_core(s: &SimulationSettings) -> Self {
-        // every solver's fields start at the core's defaults; the solver in force then
-        // overwrites its own (and sets the choice)
-        let mut out = Self {
-            solver: SolverKind::Dfsph,
+        Self {
+            solver: s.solver,
             kernel: s.kernel,
             particle_radius: s.particle_radius,
             support_factor: s.support_factor,
             rest_density: s.rest_density,
             viscosity: s.viscosity,
             kinematic_viscosity: s.kinematic_viscosity,
-            // the solver fields are set by `absorb` below
-            gas_constant: 0.0,
-            negative_pressure: false,
-            stiffness: 0.0,
-            exponent: 0.0,
-            max_density_error_pct: 0.0,
-            min_iterations: 0,
-            max_iterations: 0,
-            divergence_solve: false,
-            max_divergence_error_pct: 0.0,
-            max_divergence_iterations: 0,
-            warm_start: false,
             time_step: s.time_step,
             max_particles: s.max_particles,
-            domain_min: s.domain.min,
-            domain_max: s.domain.max,
+            domain: s.domain,
             max_substeps: s.max_substeps,
             max_separation_speed: DEFAULT_MAX_SEPARATION_SPEED,
             backend: s.backend,
-        };
-        for solver in [
-            SolverSettings::MULLER_DEFAULT,
-            SolverSettings::WCSPH_DEFAULT,
-            SolverSettings::DFSPH_DEFAULT,
-            s.solver,
-        ] {
-            out.absorb(solver);
-        }
-        out
-    }
-
-    /// Copies the parameters of one solver in and makes it the chosen one.
-    fn absorb(&mut self, solver: SolverSettings) {
-        match solver {
-            SolverSettings::Muller2003 {
-                gas_constant,
-                negative_pressure,
-            } => {
-                self.solver = SolverKind::Muller2003;
-                self.gas_constant = gas_constant;
-                self.negative_pressure = negative_pressure;
-            }
-            SolverSettings::Wcsph {
-                stiffness,
-                exponent,
-            } => {
-                self.solver = SolverKind::Wcsph;
-                self.stiffness = stiffness;
-                self.exponent = exponent;
-            }
-            SolverSettings::Dfsph {
-                max_density_error_pct,
-                min_iterations,
-                max_iterations,
-                divergence_solve,
-                max_divergence_error_pct,
-                max_divergence_iterations,
-                warm_start,
-            } => {
-                self.solver = SolverKind::Dfsph;
-                self.max_density_error_pct = max_density_error_pct;
-                self.min_iterations = min_iterations;
-                self.max_iterations = max_iterations;
-                self.divergence_solve = divergence_solve;
-                self.max_divergence_error_pct = max_divergence_error_pct;
-                self.max_divergence_iterations = max_divergence_iterations;
-                self.warm_start = warm_start;
-            }
         }
     }
 
-    /// Makes `solver` the chosen solver (with its parameters) and `time_step` the substep
-    /// control, keeping everything else, including the other solvers' parameters: how a
-    /// measured preset ([`sph::presets::Preset`]) is applied.
+    /// The kind of the solver in force.
+    pub fn solver_kind(&self) -> SolverKind {
+        self.solver.kind()
+    }
+
+    /// Switches to the solver of `kind` with its default parameters; keeps the parameters in
+    /// force if it is already that kind.
+    pub fn set_solver_kind(&mut self, kind: SolverKind) {
+        if self.solver.kind() != kind {
+            self.solver = kind.default_settings();
+        }
+    }
+
+    /// Makes `solver` the solver (with its parameters) and `time_step` the substep control,
+    /// keeping everything else: how a measured preset ([`sph::presets::Preset`]) is applied.
     pub fn set_numerics(&mut self, solver: SolverSettings, time_step: TimeStepMode) {
-        self.absorb(solver);
-        self.time_step = SphSettings::from_core(&SimulationSettings {
-            time_step,
-            ..Default::default()
-        })
-        .time_step;
+        self.solver = solver;
+        self.time_step = time_step;
     }
 
     /// The step guards these stand for.
@@ -268,19 +174,22 @@ mod tests {
             let plugin = SphSettings::from_core(&core);
             assert_eq!(plugin.to_core(core.gravity), core);
         }
-        // the fields of the solvers not in force hold the core's defaults
-        let s = SphSettings::default();
-        assert_eq!(s.solver, SolverKind::Dfsph);
+        let mut s = SphSettings::default();
+        assert_eq!(s.solver_kind(), SolverKind::Dfsph);
+        s.solver = SolverSettings::dfsph(0.5);
+        s.set_solver_kind(SolverKind::Dfsph);
         assert_eq!(
-            (s.gas_constant, s.stiffness, s.exponent),
-            (1000.0, 50_000.0, 7.0)
+            s.solver,
+            SolverSettings::dfsph(0.5),
+            "the same kind keeps its parameters"
         );
+        s.set_solver_kind(SolverKind::Wcsph);
+        assert_eq!(s.solver, SolverSettings::WCSPH_DEFAULT);
     }
 
     #[test]
     fn numerics_are_replaced_and_the_rest_is_kept() {
         let mut s = SphSettings {
-            gas_constant: 123.0,
             particle_radius: 0.004,
             ..Default::default()
         };
@@ -292,6 +201,6 @@ mod tests {
         s.set_numerics(solver, step);
         let core = s.to_core(Vec3::NEG_Y);
         assert_eq!((core.solver, core.time_step), (solver, step));
-        assert_eq!((s.gas_constant, s.particle_radius), (123.0, 0.004));
+        assert_eq!(s.particle_radius, 0.004);
     }
 }

@@ -178,6 +178,7 @@ impl std::str::FromStr for Backend {
 }
 
 /// The pressure solver and its parameters.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum SolverSettings {
     /// Müller, Charypar & Gross 2003, the report's solver: p = k (ρ − ρ0), symmetric pressure
@@ -416,6 +417,7 @@ impl TimeStepMode {
 }
 
 /// An axis-aligned box.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Aabb {
