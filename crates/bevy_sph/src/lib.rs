@@ -444,7 +444,7 @@ pub use scene_file::{LoadSphScene, SphSceneAsset, SphSceneFailed, SphSceneFile, 
 pub use settings::{
     Backend, KernelKind, SolverKind, SphGravity, SphSettings, TimeStepMode, ViscosityModel,
 };
-/// One opt-in effect and its parameters: the core's [`EffectSpec`](sph::effects::EffectSpec).
+/// One opt-in effect and its parameters: the core's `sph::effects::EffectSpec`.
 pub use sph::effects::EffectSpec;
 
 /// The Bevy-free SPH core.
