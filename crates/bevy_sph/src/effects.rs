@@ -34,7 +34,7 @@ impl Default for SphEffects {
 impl SphEffects {
     /// The core's [`EffectSpec::GAME_WATER`]: explicit viscosity ν = 10⁻³ m²/s, surface tension
     /// 0.0728 N/m with adhesion 0.5, wall friction 10⁻³ m²/s. Water that holds together, pools
-    /// and wets surfaces; it costs about a third more per step than pressure and gravity alone
+    /// and wets surfaces; it costs about a quarter more per step than pressure and gravity alone
     /// (`docs/effects.md`).
     pub fn game_water() -> Self {
         Self::new(EffectSpec::GAME_WATER)
