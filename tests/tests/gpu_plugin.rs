@@ -170,3 +170,42 @@ fn gpu_on_bevys_device_agrees_with_the_cpu_and_falls_back_with_every_particle() 
         "in the tank"
     );
 }
+
+/// A program's own force, which the GPU backend does not run.
+struct Updraft;
+
+impl bevy_sph::core::effects::custom::CustomForce for Updraft {
+    fn name(&self) -> &str {
+        "updraft"
+    }
+    fn accelerate(
+        &mut self,
+        _state: &bevy_sph::core::effects::custom::ForceState<'_>,
+        acceleration: &mut [Vec3],
+    ) {
+        for a in acceleration {
+            a.y += 1.0;
+        }
+    }
+}
+
+#[test]
+fn a_custom_force_added_on_the_gpu_is_refused_by_name_and_runs_on_the_cpu() {
+    let Some(ctx) = device() else { return };
+    let (mut app, n) = tank_app(Backend::Gpu, Some(&ctx));
+    run(&mut app, 3);
+    assert_eq!(fluid(&app).backend().choice.backend, Backend::Gpu);
+    app.world_mut()
+        .resource_mut::<FluidParticles>()
+        .world_mut()
+        .add_custom_force(Updraft)
+        .unwrap();
+    run(&mut app, 3);
+    let f = fluid(&app);
+    let error = f.backend_error().expect("refused");
+    assert!(error.contains("updraft"), "{error}");
+    assert_eq!(f.backend().choice.backend, Backend::Cpu);
+    assert_eq!(f.len(), n, "no particle lost");
+    // it runs there, timed under its name
+    assert!(f.world().custom_forces()[0].1 > 0.0);
+}

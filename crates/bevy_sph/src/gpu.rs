@@ -85,7 +85,10 @@ pub(crate) struct Structure {
     guards: StepGuards,
     boundaries: Vec<(BoundaryId, usize)>,
     emitters: usize,
-    effects: usize,
+    /// The declared effects themselves (a swapped or retuned effect is a change, not only a
+    /// changed count), and the custom forces' names (they run on the CPU only).
+    effects: Vec<sph::effects::EffectSpec>,
+    custom_forces: Vec<String>,
     colliders: usize,
 }
 
@@ -100,7 +103,12 @@ impl Structure {
                 .map(|(id, set)| (id, set.len()))
                 .collect(),
             emitters: world.emitters.len(),
-            effects: world.effects().len(),
+            effects: world.effects().to_vec(),
+            custom_forces: world
+                .custom_forces()
+                .into_iter()
+                .map(|(name, _)| name)
+                .collect(),
             colliders: world.colliders.len(),
         }
     }

@@ -212,9 +212,6 @@ pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
     {
         return Err(GpuError::UnsupportedEffect(e.kind().name().to_string()));
     }
-    if world.effects_have_custom_forces() {
-        return Err(GpuError::Unsupported("custom forces (CustomForce)".into()));
-    }
     if let Some((name, _)) = world.custom_forces().first() {
         return Err(GpuError::UnsupportedEffect(format!(
             "custom force `{name}` (custom forces run on the CPU)"
