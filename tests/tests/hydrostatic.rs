@@ -46,60 +46,29 @@ fn hydrostatic_tank(tolerance_pct: f32, bound: f64) {
         mean_err * 100.0
     );
 
-    // free surface: mean height of the top layer; pressure of the bottom layer vs ρ g depth
-    let pos = world.positions();
-    let p = world.pressures();
-    let top = pos.iter().map(|x| x.y).fold(f32::MIN, f32::max);
-    let bottom = pos.iter().map(|x| x.y).fold(f32::MAX, f32::min);
-    let surface_layer: Vec<f32> = pos
-        .iter()
-        .map(|x| x.y)
-        .filter(|y| *y > top - 0.5 * d)
-        .collect();
-    // the free surface lies half a spacing above the top particle centres
-    let surface = surface_layer.iter().sum::<f32>() / surface_layer.len() as f32 + r;
+    // Pressure against depth, away from the side walls, fitted on the layers above the bottom
+    // one (they carry an artefact of the Akinci pressure mirroring, measured about 9 % high)
+    // and extrapolated to it: its slope must be ρ g and its value at the bottom ρ g h
     let g = 9.81;
-    let rho0 = 1000.0;
-    // Pressure against depth, away from the side walls. The wall-adjacent layers carry an
-    // artefact of the Akinci pressure mirroring (measured: the bottom layer is about 9 % high),
-    // so the hydrostatic profile is fitted on the layers above it and extrapolated to the
-    // bottom layer: its slope must be ρ g and its value at the bottom ρ g h, each within 5 %.
-    let inner = |x: &Vec3| {
-        x.x > 3.0 * d && x.x < size.x - 3.0 * d && x.z > 3.0 * d && x.z < size.z - 3.0 * d
-    };
-    let (mut n, mut sy, mut sp, mut syy, mut syp) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
-    let (mut bottom_sim, mut bottom_count) = (0.0f64, 0);
-    for (x, &pi) in pos.iter().zip(p) {
-        if !inner(x) {
-            continue;
-        }
-        let (y, pi) = (x.y as f64, pi as f64);
-        if x.y < bottom + 0.5 * d {
-            bottom_sim += pi;
-            bottom_count += 1;
-        } else if x.y > bottom + 1.5 * d && x.y < surface - 2.0 * d {
-            n += 1.0;
-            sy += y;
-            sp += pi;
-            syy += y * y;
-            syp += y * pi;
-        }
-    }
+    let profile = sph_test_support::hydrostatic::pressure_profile(
+        world.positions(),
+        world.pressures(),
+        size,
+        d,
+        1000.0,
+        g,
+    );
+    let (n, bottom_count) = (profile.fitted, profile.bottom_layer);
     assert!(
-        n >= 50.0 && bottom_count >= 16,
+        n >= 50 && bottom_count >= 16,
         "layers found: {n} {bottom_count}"
     );
-    let slope = (n * syp - sy * sp) / (n * syy - sy * sy);
-    let intercept = (sp - slope * sy) / n;
-    let y_bottom = bottom as f64;
-    let fitted_bottom = intercept + slope * y_bottom;
-    let expected_bottom = rho0 as f64 * g as f64 * (surface - bottom) as f64;
-    let slope_ratio = -slope / (rho0 * g) as f64;
-    let bottom_ratio = fitted_bottom / expected_bottom;
-    let raw_ratio = bottom_sim / bottom_count as f64 / expected_bottom;
+    let (slope, slope_ratio, bottom_ratio) =
+        (profile.slope, profile.slope_ratio, profile.bottom_ratio);
     eprintln!(
-        "dp/dy = {slope:.1} Pa/m (ratio to -rho g {slope_ratio:.4}); bottom: fitted {fitted_bottom:.1} Pa, \
-         rho g h {expected_bottom:.1} Pa (ratio {bottom_ratio:.4}); wall-adjacent layer itself: ratio {raw_ratio:.4}"
+        "dp/dy = {slope:.1} Pa/m (ratio to -rho g {slope_ratio:.4}); bottom: fitted {:.1} Pa, \
+         rho g h {:.1} Pa (ratio {bottom_ratio:.4}); wall-adjacent layer itself: ratio {:.4}",
+        profile.fitted_bottom, profile.expected_bottom, profile.raw_bottom_ratio
     );
     assert!(
         (slope_ratio - 1.0).abs() < bound,
@@ -110,7 +79,7 @@ fn hydrostatic_tank(tolerance_pct: f32, bound: f64) {
         "bottom pressure ratio {bottom_ratio}"
     );
     // at rest: no particle faster than 5 % of the shallow-water wave speed sqrt(g h)
-    let depth = surface - bottom + r;
+    let depth = profile.surface - profile.bottom + r;
     let s = *world.last_stats();
     assert!(
         s.max_speed < 0.05 * (g * depth).sqrt(),

@@ -771,48 +771,15 @@ pub fn hydrostatic_probe(method: DfsphMethod, tolerance_pct: f32) -> Result<Hydr
 /// The hydrostatic read-out of `tests/tests/hydrostatic.rs` on a tank of inner size `size`:
 /// (fitted gradient / ρ0 g, fitted bottom pressure / ρ0 g h, bottom layer's own / ρ0 g h).
 fn pressure_profile(world: &FluidWorld, size: Vec3, d: f32) -> (f64, f64, f64) {
-    let r = 0.5 * d;
-    let pos = world.positions();
-    let top = pos.iter().map(|x| x.y).fold(f32::MIN, f32::max);
-    let bottom = pos.iter().map(|x| x.y).fold(f32::MAX, f32::min);
-    let layer: Vec<f32> = pos
-        .iter()
-        .map(|x| x.y)
-        .filter(|y| *y > top - 0.5 * d)
-        .collect();
-    let surface = layer.iter().sum::<f32>() / layer.len().max(1) as f32 + r;
-    let expected = 1000.0 * G as f64 * (surface - bottom) as f64;
-    let inner = |x: &Vec3| {
-        x.x > 3.0 * d && x.x < size.x - 3.0 * d && x.z > 3.0 * d && x.z < size.z - 3.0 * d
-    };
-    let fit = |p: &[f32]| -> (f64, f64, f64) {
-        let (mut n, mut sy, mut sp, mut syy, mut syp) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
-        let (mut b, mut bn) = (0.0f64, 0.0f64);
-        for (x, &pi) in pos.iter().zip(p) {
-            if !inner(x) {
-                continue;
-            }
-            let (y, pi) = (x.y as f64, pi as f64);
-            if x.y < bottom + 0.5 * d {
-                b += pi;
-                bn += 1.0;
-            } else if x.y > bottom + 1.5 * d && x.y < surface - 2.0 * d {
-                n += 1.0;
-                sy += y;
-                sp += pi;
-                syy += y * y;
-                syp += y * pi;
-            }
-        }
-        let slope = (n * syp - sy * sp) / (n * syy - sy * sy);
-        let intercept = (sp - slope * sy) / n;
-        (
-            -slope / (1000.0 * G as f64),
-            (intercept + slope * bottom as f64) / expected,
-            b / bn.max(1.0) / expected,
-        )
-    };
-    fit(world.pressures())
+    let p = sph_test_support::hydrostatic::pressure_profile(
+        world.positions(),
+        world.pressures(),
+        size,
+        d,
+        1000.0,
+        G,
+    );
+    (p.slope_ratio, p.bottom_ratio, p.raw_bottom_ratio)
 }
 
 #[cfg(test)]

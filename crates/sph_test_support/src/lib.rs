@@ -8,7 +8,9 @@
 //! | [`rng`] | a seeded random generator for property tests and random clouds |
 //! | [`tank`] | closed tanks of boundary particles, the dam's gate, the bulk's extent |
 //! | [`reference`](mod@reference) | experimental reference data (the dam-break surge front) |
+//! | [`hydrostatic`] | the pressure read-out of a tank at rest against ρ0 g h |
 
+pub mod hydrostatic;
 pub mod reference;
 pub mod rng;
 pub mod tank;
