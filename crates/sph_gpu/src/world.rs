@@ -63,9 +63,7 @@ pub struct GpuState {
 
 /// An asynchronous read-back of the positions ([`GpuWorld::request_positions`]).
 pub struct PendingPositions {
-    staging: wgpu::Buffer,
-    bytes: u64,
-    state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+    readback: Readback,
     step: u64,
 }
 
@@ -80,7 +78,7 @@ impl PendingPositions {
 impl std::fmt::Debug for PendingPositions {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("PendingPositions")
-            .field("bytes", &self.bytes)
+            .field("bytes", &self.readback.bytes)
             .field("step", &self.step)
             .finish()
     }
@@ -103,9 +101,8 @@ pub struct GpuSnapshot {
 /// An asynchronous read-back of positions, velocities and ids
 /// ([`GpuWorld::request_snapshot`]).
 pub struct PendingSnapshot {
-    staging: wgpu::Buffer,
+    readback: Readback,
     n: u64,
-    state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
     step: u64,
 }
 
@@ -114,6 +111,55 @@ impl PendingSnapshot {
     pub fn step(&self) -> u64 {
         self.step
     }
+}
+
+/// Set by the map callback: `None` while the device works, then the mapping's result.
+type ReadbackState = std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>;
+
+/// A staging buffer being mapped for reading (the shared part of the asynchronous
+/// read-backs).
+struct Readback {
+    staging: wgpu::Buffer,
+    bytes: u64,
+    state: ReadbackState,
+}
+
+impl Readback {
+    /// Checks the device without blocking: true once the mapping is done, a failed mapping
+    /// is [`GpuError::DeviceLost`].
+    fn ready(&self, ctx: &GpuContext) -> Result<bool, GpuError> {
+        ctx.device()
+            .poll(wgpu::PollType::Poll)
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
+        let state = self
+            .state
+            .lock()
+            .map_err(|e| GpuError::DeviceLost(e.to_string()))?
+            .clone();
+        match state {
+            None => Ok(false),
+            Some(Err(e)) => Err(GpuError::DeviceLost(e)),
+            Some(Ok(())) => Ok(true),
+        }
+    }
+
+    /// Reads the mapped bytes with `read` and unmaps (only after [`Readback::ready`]).
+    fn take<T>(self, read: impl FnOnce(&[u8]) -> T) -> T {
+        let out = {
+            let raw = self.staging.slice(..self.bytes.max(16)).get_mapped_range();
+            read(&raw[..self.bytes as usize])
+        };
+        self.staging.unmap();
+        out
+    }
+}
+
+/// `vec4<f32>` entries as `Vec3`s (w dropped).
+fn vec3s(bytes: &[u8]) -> Vec<Vec3> {
+    bytemuck::cast_slice::<u8, [f32; 4]>(bytes)
+        .iter()
+        .map(|p| Vec3::new(p[0], p[1], p[2]))
+        .collect()
 }
 
 impl std::fmt::Debug for PendingSnapshot {
@@ -1017,31 +1063,9 @@ impl GpuWorld {
     /// has caught up.
     pub fn request_positions(&self) -> PendingPositions {
         let bytes = 16 * self.n as u64;
-        let staging = self.ctx.device().create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sph_gpu positions read-back"),
-            size: bytes.max(16),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = self.encoder();
-        if bytes > 0 {
-            enc.copy_buffer_to_buffer(&self.buffers.pos, 0, &staging, 0, bytes);
-        }
-        self.ctx.queue().submit([enc.finish()]);
-        let state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>> =
-            std::sync::Arc::default();
-        let done = state.clone();
-        staging
-            .slice(..bytes.max(16))
-            .map_async(wgpu::MapMode::Read, move |r| {
-                if let Ok(mut d) = done.lock() {
-                    *d = Some(r.map_err(|e| e.to_string()));
-                }
-            });
         PendingPositions {
-            staging,
-            bytes,
-            state,
+            readback: self
+                .start_readback("sph_gpu positions read-back", &[(&self.buffers.pos, bytes)]),
             step: self.steps,
         }
     }
@@ -1053,30 +1077,10 @@ impl GpuWorld {
         &self,
         pending: PendingPositions,
     ) -> Result<Result<Vec<Vec3>, PendingPositions>, GpuError> {
-        self.ctx
-            .device()
-            .poll(wgpu::PollType::Poll)
-            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
-        let ready = pending
-            .state
-            .lock()
-            .map_err(|e| GpuError::DeviceLost(e.to_string()))?
-            .clone();
-        match ready {
-            None => Ok(Err(pending)),
-            Some(Err(e)) => Err(GpuError::DeviceLost(e)),
-            Some(Ok(())) => {
-                let slice = pending.staging.slice(..pending.bytes.max(16));
-                let raw = slice.get_mapped_range();
-                let out = bytemuck::cast_slice::<u8, [f32; 4]>(&raw[..pending.bytes as usize])
-                    .iter()
-                    .map(|p| Vec3::new(p[0], p[1], p[2]))
-                    .collect();
-                drop(raw);
-                pending.staging.unmap();
-                Ok(Ok(out))
-            }
+        if !pending.readback.ready(&self.ctx)? {
+            return Ok(Err(pending));
         }
+        Ok(Ok(pending.readback.take(vec3s)))
     }
 
     /// Starts an asynchronous read-back of the positions, velocities and ids as they are now
@@ -1085,32 +1089,13 @@ impl GpuWorld {
     /// [`GpuWorld::request_positions`]: ready after the next step's wait.
     pub fn request_snapshot(&self) -> PendingSnapshot {
         let n = self.n as u64;
-        let bytes = 36 * n;
-        let staging = self.ctx.device().create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sph_gpu snapshot read-back"),
-            size: bytes.max(16),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = self.encoder();
-        if n > 0 {
-            enc.copy_buffer_to_buffer(&self.buffers.pos, 0, &staging, 0, 16 * n);
-            enc.copy_buffer_to_buffer(&self.buffers.vel, 0, &staging, 16 * n, 16 * n);
-            enc.copy_buffer_to_buffer(&self.buffers.ids, 0, &staging, 32 * n, 4 * n);
-        }
-        self.ctx.queue().submit([enc.finish()]);
-        let state: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>> =
-            std::sync::Arc::default();
-        let done = state.clone();
-        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            if let Ok(mut d) = done.lock() {
-                *d = Some(r.map_err(|e| e.to_string()));
-            }
-        });
+        let b = &self.buffers;
         PendingSnapshot {
-            staging,
+            readback: self.start_readback(
+                "sph_gpu snapshot read-back",
+                &[(&b.pos, 16 * n), (&b.vel, 16 * n), (&b.ids, 4 * n)],
+            ),
             n,
-            state,
             step: self.steps,
         }
     }
@@ -1122,37 +1107,50 @@ impl GpuWorld {
         &self,
         pending: PendingSnapshot,
     ) -> Result<Result<GpuSnapshot, PendingSnapshot>, GpuError> {
-        self.ctx
-            .device()
-            .poll(wgpu::PollType::Poll)
-            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
-        let ready = pending
-            .state
-            .lock()
-            .map_err(|e| GpuError::DeviceLost(e.to_string()))?
-            .clone();
-        match ready {
-            None => Ok(Err(pending)),
-            Some(Err(e)) => Err(GpuError::DeviceLost(e)),
-            Some(Ok(())) => {
-                let n = pending.n as usize;
-                let raw = pending.staging.slice(..).get_mapped_range();
-                let vec3s = |bytes: &[u8]| -> Vec<Vec3> {
-                    bytemuck::cast_slice::<u8, [f32; 4]>(bytes)
-                        .iter()
-                        .map(|p| Vec3::new(p[0], p[1], p[2]))
-                        .collect()
-                };
-                let out = GpuSnapshot {
-                    positions: vec3s(&raw[..16 * n]),
-                    velocities: vec3s(&raw[16 * n..32 * n]),
-                    ids: bytemuck::cast_slice::<u8, u32>(&raw[32 * n..36 * n]).to_vec(),
-                    step: pending.step,
-                };
-                drop(raw);
-                pending.staging.unmap();
-                Ok(Ok(out))
+        if !pending.readback.ready(&self.ctx)? {
+            return Ok(Err(pending));
+        }
+        let (n, step) = (pending.n as usize, pending.step);
+        Ok(Ok(pending.readback.take(|raw| GpuSnapshot {
+            positions: vec3s(&raw[..16 * n]),
+            velocities: vec3s(&raw[16 * n..32 * n]),
+            ids: bytemuck::cast_slice::<u8, u32>(&raw[32 * n..36 * n]).to_vec(),
+            step,
+        })))
+    }
+
+    /// Starts an asynchronous read-back: the first `bytes` of each source buffer, copied one
+    /// after the other into one staging buffer, queued behind the work already submitted.
+    fn start_readback(&self, label: &str, sources: &[(&wgpu::Buffer, u64)]) -> Readback {
+        let bytes: u64 = sources.iter().map(|(_, size)| size).sum();
+        let staging = self.ctx.device().create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: bytes.max(16),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.encoder();
+        let mut offset = 0;
+        for &(src, size) in sources {
+            if size > 0 {
+                enc.copy_buffer_to_buffer(src, 0, &staging, offset, size);
             }
+            offset += size;
+        }
+        self.ctx.queue().submit([enc.finish()]);
+        let state: ReadbackState = std::sync::Arc::default();
+        let done = state.clone();
+        staging
+            .slice(..bytes.max(16))
+            .map_async(wgpu::MapMode::Read, move |r| {
+                if let Ok(mut d) = done.lock() {
+                    *d = Some(r.map_err(|e| e.to_string()));
+                }
+            });
+        Readback {
+            staging,
+            bytes,
+            state,
         }
     }
 
@@ -1171,20 +1169,12 @@ impl GpuWorld {
 
     /// Positions, read back from the device (waits for it).
     pub fn positions(&self) -> Result<Vec<Vec3>, GpuError> {
-        let raw = self.read(&self.buffers.pos, 16 * self.n as u64)?;
-        Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
-            .iter()
-            .map(|p| Vec3::new(p[0], p[1], p[2]))
-            .collect())
+        Ok(vec3s(&self.read(&self.buffers.pos, 16 * self.n as u64)?))
     }
 
     /// Velocities, read back from the device (waits for it).
     pub fn velocities(&self) -> Result<Vec<Vec3>, GpuError> {
-        let raw = self.read(&self.buffers.vel, 16 * self.n as u64)?;
-        Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
-            .iter()
-            .map(|p| Vec3::new(p[0], p[1], p[2]))
-            .collect())
+        Ok(vec3s(&self.read(&self.buffers.vel, 16 * self.n as u64)?))
     }
 
     /// Normalised densities ρ/ρ0 of the last step, read back from the device.
