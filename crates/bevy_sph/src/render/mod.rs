@@ -263,6 +263,8 @@ struct ParticleBuffer {
 
 impl Plugin for SphRenderPlugin {
     fn build(&self, app: &mut App) {
+        // the uniform struct the water shaders import (`bevy_sph::fluid_uniform`)
+        bevy::shader::load_shader_library!(app, "fluid_uniform.wgsl");
         embedded_asset!(app, "particles.wgsl");
         embedded_asset!(app, "surface_splat.wgsl");
         embedded_asset!(app, "surface_smooth.wgsl");

@@ -2,21 +2,7 @@
 // camera-facing quad around the particle; the fragment turns it into the sphere (normal and
 // depth) and shades it with a head light and a key light.
 #import bevy_render::view::View
-
-struct Fluid {
-    absorption: vec4<f32>,
-    sky_zenith: vec4<f32>,
-    sky_horizon: vec4<f32>,
-    sun: vec4<f32>,
-    radius_scale: f32,
-    smoothing_radius: f32,
-    depth_range: f32,
-    refraction: f32,
-    max_filter_pixels: f32,
-    thickness_scale_factor: f32,
-    particle_radius: f32,
-    _pad: f32,
-};
+#import bevy_sph::fluid_uniform::Fluid
 
 @group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var<uniform> fluid: Fluid;

@@ -16,23 +16,9 @@
 //
 // Also `write_depth`: the smoothed water's depth into the view's depth buffer.
 #import bevy_render::view::View
+#import bevy_sph::fluid_uniform::Fluid
 #import bevy_core_pipeline::fullscreen_vertex_shader::FullscreenVertexOutput
 
-struct Fluid {
-    absorption: vec4<f32>,
-    sky_zenith: vec4<f32>,
-    sky_horizon: vec4<f32>,
-    sun: vec4<f32>,
-    radius_scale: f32,
-    smoothing_radius: f32,
-    depth_range: f32,
-    refraction: f32,
-    max_filter_pixels: f32,
-    thickness_scale_factor: f32,
-    particle_radius: f32,
-    env_intensity: f32,
-    env_rotation: vec4<f32>,
-};
 
 @group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var<uniform> fluid: Fluid;

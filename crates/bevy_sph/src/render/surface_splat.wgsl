@@ -3,22 +3,7 @@
 // pipeline's own depth buffer keeps the nearest); `thickness` adds the chord length of every
 // sphere (additive blending, reduced resolution). Both discard what the opaque scene hides.
 #import bevy_render::view::View
-
-struct Fluid {
-    absorption: vec4<f32>,
-    sky_zenith: vec4<f32>,
-    sky_horizon: vec4<f32>,
-    sun: vec4<f32>,
-    radius_scale: f32,
-    smoothing_radius: f32,
-    depth_range: f32,
-    refraction: f32,
-    max_filter_pixels: f32,
-    thickness_scale_factor: f32,
-    particle_radius: f32,
-    env_intensity: f32,
-    env_rotation: vec4<f32>,
-};
+#import bevy_sph::fluid_uniform::Fluid
 
 @group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var<uniform> fluid: Fluid;
