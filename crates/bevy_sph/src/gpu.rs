@@ -93,6 +93,28 @@ pub(crate) struct Structure {
 }
 
 impl Structure {
+    /// True if `world` still has this structure: the comparison of [`Structure::of`] without
+    /// building one (it runs at every fixed step).
+    fn matches(&self, world: &FluidWorld) -> bool {
+        self.settings == *world.settings()
+            && self.guards == world.guards
+            && self.boundaries.len() == world.boundaries.iter().count()
+            && self
+                .boundaries
+                .iter()
+                .zip(world.boundaries.iter())
+                .all(|(&(id, n), (wid, set))| id == wid && n == set.len())
+            && self.emitters == world.emitters.len()
+            && self.effects == world.effects()
+            && self.custom_forces.len() == world.custom_force_names().count()
+            && self
+                .custom_forces
+                .iter()
+                .zip(world.custom_force_names())
+                .all(|(a, b)| a == b)
+            && self.colliders == world.colliders.len()
+    }
+
     fn of(world: &FluidWorld) -> Self {
         Self {
             settings: *world.settings(),
@@ -104,11 +126,7 @@ impl Structure {
                 .collect(),
             emitters: world.emitters.len(),
             effects: world.effects().to_vec(),
-            custom_forces: world
-                .custom_forces()
-                .into_iter()
-                .map(|(name, _)| name)
-                .collect(),
+            custom_forces: world.custom_force_names().map(str::to_string).collect(),
             colliders: world.colliders.len(),
         }
     }
@@ -214,10 +232,9 @@ fn fault(backend: &mut BackendState, message: String) {
 fn step(fluid: &mut FluidParticles, device: impl FnOnce() -> DeviceResult, dt: f32) -> FrameStats {
     let (world, backend) = fluid.world_and_backend();
     let requested = world.settings().backend;
-    let structure = Structure::of(world);
     // a running GPU world that no longer matches comes back to the CPU world
     if let Some(run) = &backend.run
-        && (requested == Backend::Cpu || run.structure != structure)
+        && (requested == Backend::Cpu || !run.structure.matches(world))
     {
         let run = backend.run.take().expect("checked above");
         restore(&run, world, backend);
@@ -226,9 +243,9 @@ fn step(fluid: &mut FluidParticles, device: impl FnOnce() -> DeviceResult, dt: f
     let decided = backend
         .decided_for
         .as_ref()
-        .is_some_and(|(r, s)| *r == requested && *s == structure);
+        .is_some_and(|(r, s)| *r == requested && s.matches(world));
     if !decided {
-        select(world, backend, requested, structure, device);
+        select(world, backend, requested, Structure::of(world), device);
     }
     let Some(run) = &mut backend.run else {
         return world.advance(dt);

@@ -345,6 +345,11 @@ impl FluidWorld {
         self.effects.custom()
     }
 
+    /// The custom forces' names, in the order they were added (no allocation).
+    pub fn custom_force_names(&self) -> impl Iterator<Item = &str> {
+        self.effects.custom_names()
+    }
+
     /// True if a custom force is added (the GPU backend refuses such a world by name).
     pub fn effects_have_custom_forces(&self) -> bool {
         self.effects.has_custom()

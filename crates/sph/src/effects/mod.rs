@@ -385,6 +385,11 @@ impl Effects {
             .collect()
     }
 
+    /// The custom forces' names, in the order they were added (no allocation).
+    pub fn custom_names(&self) -> impl Iterator<Item = &str> {
+        self.custom.iter().map(|c| c.name.as_str())
+    }
+
     /// True if a custom force is added.
     pub fn has_custom(&self) -> bool {
         !self.custom.is_empty()
