@@ -258,7 +258,7 @@ pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
     {
         return Err(GpuError::UnsupportedEffect(e.kind().name().to_string()));
     }
-    if let Some((name, _)) = world.custom_forces().first() {
+    if let Some(name) = world.custom_force_names().next() {
         return Err(GpuError::UnsupportedEffect(format!(
             "custom force `{name}` (custom forces run on the CPU)"
         )));
