@@ -1,0 +1,94 @@
+//! The hydrostatic read-out of a tank of water at rest: pressure against height, fitted away
+//! from the side walls, against ρ0 g h.
+//!
+//! The wall-adjacent layers carry an artefact of the Akinci pressure mirroring (the bottom
+//! layer reads about 9 % high), so the profile is fitted on the layers above the bottom one
+//! and below the top two, and extrapolated to the bottom layer.
+
+use sph::prelude::*;
+
+/// What [`pressure_profile`] read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PressureProfile {
+    /// Fitted dp/dy (Pa/m).
+    pub slope: f64,
+    /// The fit's pressure at the bottom layer (Pa).
+    pub fitted_bottom: f64,
+    /// ρ0 g (surface − bottom) (Pa).
+    pub expected_bottom: f64,
+    /// −slope / (ρ0 g).
+    pub slope_ratio: f64,
+    /// fitted_bottom / expected_bottom.
+    pub bottom_ratio: f64,
+    /// The bottom layer's own mean pressure / expected_bottom.
+    pub raw_bottom_ratio: f64,
+    /// Particles in the fit.
+    pub fitted: usize,
+    /// Particles in the bottom layer (away from the side walls).
+    pub bottom_layer: usize,
+    /// Height of the free surface (m): the top layer's mean height plus r.
+    pub surface: f32,
+    /// Height of the lowest particle (m).
+    pub bottom: f32,
+}
+
+/// Reads `pressures` (one per particle of `positions`) of water resting in a tank whose inside
+/// spans x, z ∈ [0, size]: particles within 3 spacings `d` of a side wall are left out. `g` is
+/// the magnitude of gravity.
+pub fn pressure_profile(
+    positions: &[Vec3],
+    pressures: &[f32],
+    size: Vec3,
+    d: f32,
+    rest_density: f32,
+    g: f32,
+) -> PressureProfile {
+    let r = 0.5 * d;
+    let top = positions.iter().map(|x| x.y).fold(f32::MIN, f32::max);
+    let bottom = positions.iter().map(|x| x.y).fold(f32::MAX, f32::min);
+    let layer: Vec<f32> = positions
+        .iter()
+        .map(|x| x.y)
+        .filter(|y| *y > top - 0.5 * d)
+        .collect();
+    // the free surface lies half a spacing above the top particle centres
+    let surface = layer.iter().sum::<f32>() / layer.len().max(1) as f32 + r;
+    let inner = |x: &Vec3| {
+        x.x > 3.0 * d && x.x < size.x - 3.0 * d && x.z > 3.0 * d && x.z < size.z - 3.0 * d
+    };
+    let (mut n, mut sy, mut sp, mut syy, mut syp) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    let (mut b, mut bn) = (0.0f64, 0usize);
+    for (x, &pi) in positions.iter().zip(pressures) {
+        if !inner(x) {
+            continue;
+        }
+        let (y, pi) = (x.y as f64, pi as f64);
+        if x.y < bottom + 0.5 * d {
+            b += pi;
+            bn += 1;
+        } else if x.y > bottom + 1.5 * d && x.y < surface - 2.0 * d {
+            n += 1.0;
+            sy += y;
+            sp += pi;
+            syy += y * y;
+            syp += y * pi;
+        }
+    }
+    let rho_g = rest_density as f64 * g as f64;
+    let slope = (n * syp - sy * sp) / (n * syy - sy * sy);
+    let intercept = (sp - slope * sy) / n;
+    let fitted_bottom = intercept + slope * bottom as f64;
+    let expected_bottom = rho_g * (surface - bottom) as f64;
+    PressureProfile {
+        slope,
+        fitted_bottom,
+        expected_bottom,
+        slope_ratio: -slope / rho_g,
+        bottom_ratio: fitted_bottom / expected_bottom,
+        raw_bottom_ratio: b / bn.max(1) as f64 / expected_bottom,
+        fitted: n as usize,
+        bottom_layer: bn,
+        surface,
+        bottom,
+    }
+}
