@@ -152,14 +152,11 @@ fn gpu_on_bevys_device_agrees_with_the_cpu_and_falls_back_with_every_particle() 
     // an effect the GPU does not implement: refused by name, the CPU takes the same particles
     gpu.world_mut()
         .resource_mut::<SphEffects>()
-        .set(EffectSpec::SurfaceTension {
-            surface_tension: 0.0728,
-            adhesion: 0.0,
-        });
+        .set(EffectSpec::VorticityConfinement { strength: 0.05 });
     run(&mut gpu, 3);
     let g = fluid(&gpu);
     let error = g.backend_error().expect("refused");
-    assert!(error.contains("SurfaceTension"), "{error}");
+    assert!(error.contains("VorticityConfinement"), "{error}");
     assert_eq!(g.backend().choice.backend, Backend::Cpu);
     assert!(g.gpu_world().is_none());
     assert_eq!((g.len(), g.world().len()), (n, n), "no particle lost");

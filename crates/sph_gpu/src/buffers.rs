@@ -5,7 +5,7 @@ use crate::params::{Params, slot};
 use crate::pipelines::{SCAN_BLOCK, WORKGROUP, groups};
 
 /// Bindings of the layout (binding 0 the uniform block, 1.. storage buffers).
-pub(crate) const BINDINGS: u32 = 23;
+pub(crate) const BINDINGS: u32 = 24;
 
 /// Storage buffers bound at once (`max_storage_buffers_per_shader_stage` must allow them).
 pub(crate) const STORAGE_BUFFERS: u32 = BINDINGS - 1;
@@ -26,6 +26,9 @@ pub(crate) struct Sizes {
     pub boundary: u32,
     /// Neighbour list entries per particle (0: no lists).
     pub list_entries: u32,
+    /// True if the surface normals are needed (surface tension on): one `vec4` per particle,
+    /// else a placeholder of one entry.
+    pub normals: bool,
 }
 
 impl Sizes {
@@ -184,6 +187,7 @@ impl Buffers {
             if s.list_entries > 0 { 4 * cap } else { 0 },
             storage,
         );
+        let normal = make("normal", if s.normals { 16 * cap } else { 16 }, storage);
         let control_staging = make(
             "control_staging",
             4 * slot::COUNT as u64,
@@ -213,6 +217,7 @@ impl Buffers {
             &scan_sums,
             &nbr,
             &nbr_count,
+            &normal,
         ];
         debug_assert_eq!(bound.len() as u32, BINDINGS);
         let entries: Vec<wgpu::BindGroupEntry> = bound
@@ -261,6 +266,7 @@ mod tests {
             table: 1 << 21,
             boundary: 10_000,
             list_entries: 0,
+            normals: false,
         };
         let mut limits = wgpu::Limits::defaults();
         limits.max_storage_buffers_per_shader_stage = 32;
@@ -285,6 +291,7 @@ mod tests {
             table: 2048,
             boundary: 100,
             list_entries: 0,
+            normals: false,
         };
         let e = small.check(&webgl, 1000).unwrap_err();
         assert!(
@@ -302,6 +309,7 @@ mod tests {
             table: 1 << 27,
             boundary: 0,
             list_entries: 0,
+            normals: false,
         };
         limits.max_storage_buffer_binding_size = 1 << 32;
         limits.max_buffer_size = 1 << 32;

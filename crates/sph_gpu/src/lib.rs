@@ -31,7 +31,11 @@
 //! divergence and density solves in the Jacobi form of Bender & Koschier (non-negative
 //! increments, half of last step's κ reused where a particle is compressed or compressing,
 //! free-surface threshold of 20 neighbours in the divergence solve), the standard explicit
-//! viscosity (the core's default `ViscosityModel::Standard`), gravity, WCSPH's Tait pressure,
+//! viscosity (the core's default `ViscosityModel::Standard`), the opt-in effects
+//! `SurfaceTension` (Akinci et al. 2013: cohesion, curvature from the scaled normals, and
+//! adhesion to the boundary particles) and `BoundaryFriction` (Akinci et al. 2012) with the
+//! core's formulation and constants, which `EffectSpec::GAME_WATER` declares with the
+//! viscosity, gravity, WCSPH's Tait pressure,
 //! the separation-speed guard around each pressure solve, and the time-step control of
 //! `FluidWorld::advance` (fixed steps split by the advective and viscous bounds, or CFL steps
 //! clamped to [dt_min, dt_max], with the acoustic bound for WCSPH). Statistics go to the same
@@ -56,9 +60,15 @@
 //!    that step; on a device whose storage bindings cannot hold the lists every particle
 //!    does. On lavapipe the lists made the dam-break step 3.2 times faster (68.5 → 21.7 ms at
 //!    840 particles).
-//! 3. **Divergence solve**, 4. **gravity and viscosity**, 5. **density solve** (or the WCSPH
+//! 3. **Divergence solve**, 4. **non-pressure forces**: with surface tension, a pass that
+//!    writes the scaled normals n_i = h Σ_j V/ρ̂_j ∇W_ij (a buffer of one `vec4` per particle,
+//!    allocated only when surface tension is declared); then one pass adds gravity, the
+//!    viscosity, cohesion and curvature, adhesion and wall friction from the same neighbour
+//!    lists, each sum scaled as the CPU's effect scales it (where the CPU runs its effects:
+//!    after the divergence solve, from its velocities), 5. **density solve** (or the WCSPH
 //!    pressure), each solve followed by the separation guard, 6. **integration** and the
 //!    step's statistics (workgroup reductions, then one workgroup over the partial sums).
+//!    The wall friction's ν_b bounds the step as on the CPU (`StepLimits::viscous`).
 //!
 //! # Convergence checks
 //!
@@ -96,8 +106,10 @@
 //! # Not implemented (refused by name, see [`check_supported`])
 //!
 //! Opt-in effects other than a `Viscosity` effect of the standard model (which runs as the
-//! settings' viscosity with its ν) ([`GpuError::UnsupportedEffect`] with the effect's name),
-//! custom forces, the Müller 2003
+//! settings' viscosity with its ν), `SurfaceTension` and `BoundaryFriction`, that is
+//! `ImplicitViscosity`, `Xsph`, `VorticityConfinement` and a `Viscosity` effect of the
+//! `MullerLaplacian` model, unless switched off ([`GpuError::UnsupportedEffect`] with the
+//! effect's name), custom forces, the Müller 2003
 //! solver ([`GpuError::UnsupportedSolver`]), the Müller 2003 kernel set, the `MullerLaplacian`
 //! viscosity, analytic colliders and more than
 //! [`params::MAX_KILL_VOLUMES`] kill volumes ([`GpuError::Unsupported`]). The CPU's
@@ -112,8 +124,10 @@
 //! each read a copy into a staging buffer and one more wait, in the device's cell-sorted
 //! order (ids in [`GpuState::ids`]). [`GpuWorld::request_positions`] starts a read-back
 //! without waiting and [`GpuWorld::take_positions`] collects it: a gameplay query answered
-//! with one step of latency (the next step's wait completes it). Phase times in `StepStats::times` are host wall times
-//! between those waits (see [`GpuWorld::step`]); `boundary_active` is not measured (0).
+//! with one step of latency (the next step's wait completes it). Phase times in
+//! `StepStats::times` are host wall times between those waits (see [`GpuWorld::step`]);
+//! `boundary_active` and the effects' `effect_ms` are not measured (0; the effects run inside
+//! `pressure_ms`).
 //!
 //! # Devices
 //!
@@ -121,7 +135,7 @@
 //! lavapipe (Vulkan on the CPU, `apt-get install mesa-vulkan-drivers`) is enough for the
 //! tests. A scene beyond the device's limits (storage binding size, buffer size, storage
 //! buffers per stage, workgroup counts) is refused with [`GpuError::LimitExceeded`], naming
-//! the limit and the particle count. The pipelines bind 22 storage buffers per shader stage,
+//! the limit and the particle count. The pipelines bind 23 storage buffers per shader stage,
 //! more than WebGPU's default limit of 8: a host device must be created with the adapter's
 //! limits, as Bevy's default `WgpuSettingsPriority::Functionality` does. The tests fail without an adapter, saying how to install
 //! lavapipe, unless `SPH_SKIP_GPU_TESTS=1` is set.

@@ -30,6 +30,11 @@ pub(crate) struct Params {
     pub kill: [[f32; 4]; 2 * MAX_KILL_VOLUMES],
     /// Neighbour list entries per particle (0: no lists), unused ×3.
     pub lists: [u32; 4],
+    /// Surface tension γ (m/s², 0: off), adhesion β (m/s², 0: off), cohesion weight λ V,
+    /// boundary friction 10 ν_b (0: off).
+    pub effects: [f32; 4],
+    /// Cohesion kernel 32/(π h⁹) and h⁶/64, adhesion kernel 0.007/h^3.25, λ.
+    pub effect_kernels: [f32; 4],
 }
 
 /// Slots of the control buffer (`C_*` in `common.wgsl`).

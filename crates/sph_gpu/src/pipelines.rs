@@ -9,6 +9,7 @@ pub(crate) fn shader_source() -> String {
         include_str!("shaders/grid.wgsl"),
         include_str!("shaders/density.wgsl"),
         include_str!("shaders/solve.wgsl"),
+        include_str!("shaders/effects.wgsl"),
         include_str!("shaders/forces.wgsl"),
     ]
     .join("\n")
@@ -59,6 +60,7 @@ passes! {
     ApplyDensity => "apply_density",
     ApplyDivergence => "apply_divergence",
     WcsphPressure => "wcsph_pressure",
+    SurfaceNormals => "surface_normals",
     NonPressure => "non_pressure",
     LimitSeparation => "limit_separation",
     Integrate => "integrate",

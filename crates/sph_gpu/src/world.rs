@@ -9,7 +9,7 @@ use crate::params::{MAX_KILL_VOLUMES, Params, slot};
 use crate::pipelines::{Pass, Pipelines, SCAN_BLOCK, groups};
 use glam::Vec3;
 use sph::boundary::{Boundaries, BoundaryId, BoundarySet};
-use sph::effects::EffectSpec;
+use sph::effects::{EffectSpec, surface_tension};
 use sph::emitter::{EmitterState, KillVolume};
 use sph::guards::StepGuards;
 use sph::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
@@ -250,11 +250,12 @@ impl std::fmt::Debug for GpuWorld {
 /// not.
 pub fn check_supported(world: &FluidWorld) -> Result<(), GpuError> {
     let s = world.settings();
-    // a standard explicit viscosity effect is the settings' viscosity with its own ν
+    // a standard explicit viscosity effect is the settings' viscosity with its own ν; an
+    // effect that is switched off does nothing on the CPU either
     if let Some(e) = world
         .effects()
         .iter()
-        .find(|e| standard_viscosity(e).is_none())
+        .find(|e| e.is_active() && !runs_on_gpu(e))
     {
         return Err(GpuError::UnsupportedEffect(e.kind().name().to_string()));
     }
@@ -336,6 +337,7 @@ fn sizes_for(
         table,
         boundary,
         list_entries: Sizes::lists_for(capacity_u32, limits),
+        normals: EffectParams::of(world).surface_tension > 0.0,
     };
     Ok((sizes, capacity))
 }
@@ -627,13 +629,18 @@ impl GpuWorld {
         let acoustic = self
             .sound_speed()
             .map_or(f32::INFINITY, |c| cfl * d / c.max(1.0e-6));
-        // ν of the viscosity in force (the settings' or a standard viscosity effect's)
+        // ν of the viscosity in force (the settings' or a standard viscosity effect's) and
+        // the boundary friction's ν_b, both explicit
         let nu = self.params.step[2] / (10.0 * self.params.kern[2]);
-        let viscous = if self.params.step[2] > 0.0 {
-            VISCOUS_NUMBER * d * d / nu
-        } else {
-            f32::INFINITY
+        let nu_b = self.params.effects[3] / 10.0;
+        let bound = |nu: f32| {
+            if nu > 0.0 {
+                VISCOUS_NUMBER * d * d / nu
+            } else {
+                f32::INFINITY
+            }
         };
+        let viscous = bound(nu).min(bound(nu_b));
         StepLimits {
             advective: cfl * d / v.max(1.0e-6),
             acoustic,
@@ -813,7 +820,7 @@ impl GpuWorld {
                     }
                 }
                 t_neighbors = Instant::now();
-                self.dispatch(&mut enc, &[(Pass::NonPressure, g)]);
+                self.non_pressure(&mut enc, g);
                 let b = &self.buffers;
                 enc.copy_buffer_to_buffer(&b.vtmp, 0, &b.vel, 0, 16 * n64);
                 if warm_start {
@@ -823,7 +830,7 @@ impl GpuWorld {
             }
             GpuSolver::Wcsph { .. } => {
                 t_neighbors = Instant::now();
-                self.dispatch(&mut enc, &[(Pass::NonPressure, g)]);
+                self.non_pressure(&mut enc, g);
                 let b = &self.buffers;
                 enc.copy_buffer_to_buffer(&b.vtmp, 0, &b.vel, 0, 16 * n64);
                 self.dispatch(&mut enc, &[(Pass::WcsphPressure, g), (Pass::ApplyStart, g)]);
@@ -983,6 +990,17 @@ impl GpuWorld {
                 return Ok(enc);
             }
             batch = self.check_every.min(total - encoded);
+        }
+    }
+
+    /// Encodes the non-pressure forces into `vtmp`: the surface normals first if surface
+    /// tension is on (the CPU's effect computes them before its forces), then gravity, the
+    /// viscosity and the effects in one pass.
+    fn non_pressure(&self, enc: &mut wgpu::CommandEncoder, g: u32) {
+        if self.params.effects[0] > 0.0 {
+            self.dispatch(enc, &[(Pass::SurfaceNormals, g), (Pass::NonPressure, g)]);
+        } else {
+            self.dispatch(enc, &[(Pass::NonPressure, g)]);
         }
     }
 
@@ -1250,6 +1268,68 @@ impl GpuWorld {
     }
 }
 
+/// True if the GPU implements effect `e`: a `Viscosity` effect of the standard model,
+/// `SurfaceTension` (with its adhesion) or `BoundaryFriction`.
+fn runs_on_gpu(e: &EffectSpec) -> bool {
+    standard_viscosity(e).is_some()
+        || matches!(
+            e,
+            EffectSpec::SurfaceTension { .. } | EffectSpec::BoundaryFriction { .. }
+        )
+}
+
+/// The parameters of the effects the GPU runs besides the viscosity (zero: off).
+#[derive(Debug, Clone, Copy, Default)]
+struct EffectParams {
+    /// Surface tension σ (N/m).
+    surface_tension: f32,
+    /// Adhesion, as the surface tension of the same strength (N/m).
+    adhesion: f32,
+    /// Boundary friction ν_b (m²/s).
+    friction: f32,
+}
+
+impl EffectParams {
+    fn of(world: &FluidWorld) -> Self {
+        let mut p = EffectParams::default();
+        for e in world.effects() {
+            match *e {
+                EffectSpec::SurfaceTension {
+                    surface_tension,
+                    adhesion,
+                } => {
+                    p.surface_tension = surface_tension.max(0.0);
+                    p.adhesion = adhesion.max(0.0);
+                }
+                EffectSpec::BoundaryFriction {
+                    kinematic_viscosity,
+                } => p.friction = kinematic_viscosity.max(0.0),
+                _ => {}
+            }
+        }
+        p
+    }
+
+    /// The `effects` and `effect_kernels` rows of the uniform block for support radius `h`,
+    /// rest density ρ0 and fluid volume V (the constants of the core's `CohesionKernel` and
+    /// `AdhesionKernel`).
+    fn uniforms(&self, h: f32, rest_density: f32, volume: f32) -> ([f32; 4], [f32; 4]) {
+        let gamma = surface_tension::coefficient(self.surface_tension, rest_density, h);
+        let beta = surface_tension::coefficient(self.adhesion, rest_density, h);
+        let lambda = surface_tension::COHESION_WEIGHT;
+        let h3 = h * h * h;
+        (
+            [gamma, beta, lambda * volume, 10.0 * self.friction],
+            [
+                32.0 / (std::f32::consts::PI * h3 * h3 * h3),
+                h3 * h3 / 64.0,
+                0.007 / h.powf(3.25),
+                lambda,
+            ],
+        )
+    }
+}
+
 /// ν of a `Viscosity` effect of the standard model (the GPU's explicit viscosity), if `e` is
 /// one.
 fn standard_viscosity(e: &EffectSpec) -> Option<f32> {
@@ -1322,6 +1402,7 @@ fn base_params(
         kill[2 * i + 1] = [hi.x, hi.y, hi.z, 0.0];
     }
     let (dmin, dmax) = (s.domain.min, s.domain.max);
+    let (effects, effect_kernels) = EffectParams::of(world).uniforms(h, s.rest_density, volume);
     Params {
         counts: [0, sizes.table, sizes.boundary, kind],
         kern: [h, 1.0 / h, volume, w0],
@@ -1339,6 +1420,8 @@ fn base_params(
         ],
         kill,
         lists: [sizes.list_entries, 0, 0, 0],
+        effects,
+        effect_kernels,
     }
 }
 

@@ -50,16 +50,43 @@ fn a_standard_viscosity_effect_runs_and_another_model_is_refused() {
 }
 
 #[test]
-fn effects_are_refused_by_name() {
+fn game_water_runs_on_the_gpu() {
     let mut w = world_with(SimulationSettings::default());
-    w.add_effect(EffectSpec::SurfaceTension {
-        surface_tension: 0.0728,
-        adhesion: 0.0,
-    })
-    .expect("valid effect");
-    let err = check_supported(&w).unwrap_err();
-    assert_eq!(err, GpuError::UnsupportedEffect("SurfaceTension".into()));
-    assert!(err.to_string().contains("SurfaceTension"), "{err}");
+    w.set_effects(EffectSpec::GAME_WATER.to_vec())
+        .expect("valid effects");
+    assert_eq!(check_supported(&w), Ok(()));
+    // adhesion alone, and surface tension without adhesion
+    for (sigma, adhesion) in [(0.0, 0.5), (0.0728, 0.0)] {
+        let mut w = world_with(SimulationSettings::default());
+        w.add_effect(EffectSpec::SurfaceTension {
+            surface_tension: sigma,
+            adhesion,
+        })
+        .expect("valid effect");
+        assert_eq!(check_supported(&w), Ok(()));
+    }
+}
+
+#[test]
+fn effects_the_gpu_does_not_run_are_refused_by_name_unless_switched_off() {
+    let unsupported = [
+        EffectKind::ImplicitViscosity,
+        EffectKind::Xsph,
+        EffectKind::VorticityConfinement,
+    ];
+    for kind in unsupported {
+        let mut w = world_with(SimulationSettings::default());
+        w.set_effects(vec![EffectSpec::GAME_WATER[1], EffectSpec::typical(kind)])
+            .expect("valid effects");
+        let err = check_supported(&w).unwrap_err();
+        assert_eq!(err, GpuError::UnsupportedEffect(kind.name().into()));
+        assert!(err.to_string().contains(kind.name()), "{err}");
+        // switched off it does nothing on the CPU either
+        let mut w = world_with(SimulationSettings::default());
+        w.add_effect(EffectSpec::typical(kind).switched_off())
+            .expect("valid effect");
+        assert_eq!(check_supported(&w), Ok(()), "{kind:?} switched off");
+    }
 }
 
 #[test]

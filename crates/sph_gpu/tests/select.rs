@@ -58,19 +58,16 @@ fn an_unsupported_effect_is_refused_by_name_and_auto_takes_the_cpu() {
     let Some(ctx) = common::gpu() else { return };
     let mut world = small_tank();
     world
-        .add_effect(EffectSpec::SurfaceTension {
-            surface_tension: 0.0728,
-            adhesion: 0.0,
-        })
+        .add_effect(EffectSpec::VorticityConfinement { strength: 0.05 })
         .expect("valid effect");
     let gpu = select_backend_on(Backend::Gpu, Ok(&ctx), &world);
     assert_eq!(
         gpu,
-        Err(GpuError::UnsupportedEffect("SurfaceTension".into()))
+        Err(GpuError::UnsupportedEffect("VorticityConfinement".into()))
     );
     let auto = select_backend_on(Backend::Auto, Ok(&ctx), &world).unwrap();
     assert_eq!(auto.backend, Backend::Cpu);
-    assert!(auto.reason.contains("SurfaceTension"), "{auto}");
+    assert!(auto.reason.contains("VorticityConfinement"), "{auto}");
 }
 
 #[test]

@@ -50,6 +50,10 @@ struct Params {
     kill: array<vec4<f32>, 16>,
     // neighbour list entries per particle (0: no lists, every pass walks the grid)
     lists: vec4<u32>,
+    // surface tension γ (0: off), adhesion β (0: off), cohesion weight λ V, friction 10 ν_b (0: off)
+    effects: vec4<f32>,
+    // cohesion kernel 32/(π h⁹) and h⁶/64, adhesion kernel 0.007/h^3.25, λ
+    effect_kernels: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -79,6 +83,9 @@ struct Params {
 @group(0) @binding(21) var<storage, read_write> nbr: array<u32>;
 // Entries in each list, or LIST_OVERFLOW (that particle walks the grid instead).
 @group(0) @binding(22) var<storage, read_write> nbr_count: array<u32>;
+// Scaled surface normals n_i = h Σ_j V/ρ̂_j ∇W_ij (xyz), written when surface tension is on
+// (one entry otherwise).
+@group(0) @binding(23) var<storage, read_write> normal: array<vec4<f32>>;
 
 const BOUNDARY_BIT: u32 = 0x80000000u;
 const LIST_OVERFLOW: u32 = 0xffffffffu;

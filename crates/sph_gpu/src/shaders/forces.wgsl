@@ -1,64 +1,38 @@
-// Gravity and the standard explicit viscosity (the core's base viscosity), the
-// separation-speed guard, the position update and the end-of-step statistics.
+// Gravity, the standard explicit viscosity (the core's base viscosity) and the effects of
+// `effects.wgsl`, the separation-speed guard, the position update and the end-of-step statistics.
 
-// vtmp = v + dt (g + 2(d+2) ν Σ_j V/ρ̂_j (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij), d = 3
-// (Monaghan 2005; the CPU's `ViscosityModel::Standard`).
+// vtmp = v + dt (g + a_visc + a_effects): the standard explicit viscosity
+// a_visc = 2(d+2) ν Σ_j V/ρ̂_j (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij, d = 3 (Monaghan 2005; the
+// CPU's `ViscosityModel::Standard`), then surface tension, adhesion and boundary friction
+// (`effects.wgsl`), each sum scaled as the CPU scales it.
 @compute @workgroup_size(256)
 fn non_pressure(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= live()) {
         return;
     }
-    let xi = pos[i].xyz;
     let vi4 = vel[i];
-    let vi = vi4.xyz;
-    var acc = P.gravity.xyz;
-    let scale = P.step.z;
-    if (scale > 0.0 && has_list(i)) {
-        let eps = P.step.w;
-        let base = i * P.lists.x;
-        let count = nbr_count[i];
-        var sum = vec3<f32>(0.0);
-        for (var k = 0u; k < count; k = k + 1u) {
-            let j = nbr[base + k];
-            if ((j & BOUNDARY_BIT) != 0u) {
-                continue;
-            }
-            let x_ij = xi - pos[j].xyz;
-            let r2 = dot(x_ij, x_ij);
-            let v_ij = vi - vel[j].xyz;
-            let g = fluid_grad(i, j, x_ij, r2);
-            sum = sum + g * (dot(v_ij, x_ij) / ((r2 + eps) * fields[j].x));
-        }
-        acc = acc + sum * scale;
-    } else if (scale > 0.0) {
-        let eps = P.step.w;
-        let h2 = h() * h();
-        var sum = vec3<f32>(0.0);
-        let ci = cell_of(xi);
-        for (var dz = -1; dz <= 1; dz = dz + 1) {
-            for (var dy = -1; dy <= 1; dy = dy + 1) {
-                for (var dx = -1; dx <= 1; dx = dx + 1) {
-                    let c = ci + vec3<i32>(dx, dy, dz);
-                    let b = bucket_of(c);
-                    let e = cell_start[b + 1u];
-                    for (var j = cell_start[b]; j < e; j = j + 1u) {
-                        let xj = pos[j].xyz;
-                        let x_ij = xi - xj;
-                        let r2 = dot(x_ij, x_ij);
-                        if (r2 >= h2 || j == i || any(cell_of(xj) != c)) {
-                            continue;
-                        }
-                        let v_ij = vi - vel[j].xyz;
-                        let g = fluid_grad(i, j, x_ij, r2);
-                        sum = sum + g * (dot(v_ij, x_ij) / ((r2 + eps) * fields[j].x));
-                    }
-                }
-            }
-        }
-        acc = acc + sum * scale;
+    var n_i = vec3<f32>(0.0);
+    if (tension_on()) {
+        n_i = normal[i].xyz;
     }
-    vtmp[i] = vec4<f32>(vi + acc * dt(), vi4.w);
+    let rho_i = fields[i].x;
+    let me = Own(pos[i].xyz, vi4.xyz, rho_i, n_i);
+    let t = non_pressure_terms(i, me);
+    var acc = P.gravity.xyz;
+    if (P.step.z > 0.0) {
+        acc = acc + t.viscosity * P.step.z;
+    }
+    if (tension_on()) {
+        acc = acc - t.tension * P.effects.x;
+    }
+    if (adhesion_on()) {
+        acc = acc - t.adhesion * P.effects.y;
+    }
+    if (friction_on()) {
+        acc = acc + t.friction * (P.effects.w / rho_i);
+    }
+    vtmp[i] = vec4<f32>(me.v + acc * dt(), vi4.w);
 }
 
 // The separation-speed guard: a velocity the solve made faster than both the limit and the
