@@ -33,9 +33,9 @@
 //! free-surface threshold of 20 neighbours in the divergence solve), the standard explicit
 //! viscosity (the core's default `ViscosityModel::Standard`), the opt-in effects
 //! `SurfaceTension` (Akinci et al. 2013: cohesion, curvature from the scaled normals, and
-//! adhesion to the boundary particles) and `BoundaryFriction` (Akinci et al. 2012) with the
-//! core's formulation and constants, which `EffectSpec::GAME_WATER` declares with the
-//! viscosity, gravity, WCSPH's Tait pressure,
+//! adhesion to the boundary particles), `BoundaryFriction` (Akinci et al. 2012) and `Xsph`
+//! (Monaghan 1989) with the core's formulation and constants (`EffectSpec::GAME_WATER`
+//! declares the viscosity, surface tension and friction), gravity, WCSPH's Tait pressure,
 //! the separation-speed guard around each pressure solve, and the time-step control of
 //! `FluidWorld::advance` (fixed steps split by the advective and viscous bounds, or CFL steps
 //! clamped to [dt_min, dt_max], with the acoustic bound for WCSPH). Statistics go to the same
@@ -63,10 +63,10 @@
 //! 3. **Divergence solve**, 4. **non-pressure forces**: with surface tension, a pass that
 //!    writes the scaled normals n_i = h Σ_j V/ρ̂_j ∇W_ij (a buffer of one `vec4` per particle,
 //!    allocated only when surface tension is declared); then one pass adds gravity, the
-//!    viscosity, cohesion and curvature, adhesion and wall friction from the same neighbour
-//!    lists, each sum scaled as the CPU's effect scales it (where the CPU runs its effects:
-//!    after the divergence solve, from its velocities), 5. **density solve** (or the WCSPH
-//!    pressure), each solve followed by the separation guard, 6. **integration** and the
+//!    viscosity, cohesion and curvature, adhesion, wall friction and XSPH from the same
+//!    neighbour lists, each sum scaled as the CPU's effect scales it (where the CPU runs its
+//!    effects: after the divergence solve, from its velocities), 5. **density solve** (or the
+//!    WCSPH pressure), each solve followed by the separation guard, 6. **integration** and the
 //!    step's statistics (workgroup reductions, then one workgroup over the partial sums).
 //!    The wall friction's ν_b bounds the step as on the CPU (`StepLimits::viscous`).
 //!
@@ -106,8 +106,8 @@
 //! # Not implemented (refused by name, see [`check_supported`])
 //!
 //! Opt-in effects other than a `Viscosity` effect of the standard model (which runs as the
-//! settings' viscosity with its ν), `SurfaceTension` and `BoundaryFriction`, that is
-//! `ImplicitViscosity`, `Xsph`, `VorticityConfinement` and a `Viscosity` effect of the
+//! settings' viscosity with its ν), `SurfaceTension`, `BoundaryFriction` and `Xsph`, that is
+//! `ImplicitViscosity`, `VorticityConfinement` and a `Viscosity` effect of the
 //! `MullerLaplacian` model, unless switched off ([`GpuError::UnsupportedEffect`] with the
 //! effect's name), custom forces, the Müller 2003
 //! solver ([`GpuError::UnsupportedSolver`]), the Müller 2003 kernel set, the `MullerLaplacian`

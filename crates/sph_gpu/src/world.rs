@@ -1269,12 +1269,14 @@ impl GpuWorld {
 }
 
 /// True if the GPU implements effect `e`: a `Viscosity` effect of the standard model,
-/// `SurfaceTension` (with its adhesion) or `BoundaryFriction`.
+/// `SurfaceTension` (with its adhesion), `BoundaryFriction` or `Xsph`.
 fn runs_on_gpu(e: &EffectSpec) -> bool {
     standard_viscosity(e).is_some()
         || matches!(
             e,
-            EffectSpec::SurfaceTension { .. } | EffectSpec::BoundaryFriction { .. }
+            EffectSpec::SurfaceTension { .. }
+                | EffectSpec::BoundaryFriction { .. }
+                | EffectSpec::Xsph { .. }
         )
 }
 
@@ -1287,6 +1289,8 @@ struct EffectParams {
     adhesion: f32,
     /// Boundary friction ν_b (m²/s).
     friction: f32,
+    /// XSPH factor ε.
+    xsph: f32,
 }
 
 impl EffectParams {
@@ -1304,6 +1308,7 @@ impl EffectParams {
                 EffectSpec::BoundaryFriction {
                     kinematic_viscosity,
                 } => p.friction = kinematic_viscosity.max(0.0),
+                EffectSpec::Xsph { factor } => p.xsph = factor.max(0.0),
                 _ => {}
             }
         }
@@ -1402,7 +1407,8 @@ fn base_params(
         kill[2 * i + 1] = [hi.x, hi.y, hi.z, 0.0];
     }
     let (dmin, dmax) = (s.domain.min, s.domain.max);
-    let (effects, effect_kernels) = EffectParams::of(world).uniforms(h, s.rest_density, volume);
+    let effect_params = EffectParams::of(world);
+    let (effects, effect_kernels) = effect_params.uniforms(h, s.rest_density, volume);
     Params {
         counts: [0, sizes.table, sizes.boundary, kind],
         kern: [h, 1.0 / h, volume, w0],
@@ -1422,6 +1428,7 @@ fn base_params(
         lists: [sizes.list_entries, 0, 0, 0],
         effects,
         effect_kernels,
+        xsph: [effect_params.xsph * volume, 0.0, 0.0, 0.0],
     }
 }
 

@@ -1,5 +1,6 @@
-//! The opt-in effects the GPU runs besides the viscosity (surface tension with adhesion, and
-//! boundary friction; `EffectSpec::GAME_WATER` declares both), against the CPU backend:
+//! The opt-in effects the GPU runs besides the viscosity (surface tension with adhesion,
+//! boundary friction and XSPH; `EffectSpec::GAME_WATER` declares the first two), against the
+//! CPU backend:
 //!
 //! 1. one step, particle by particle: the acceleration each effect adds is the CPU's;
 //! 2. a cube of water in zero gravity rounds off under surface tension as on the CPU, without
@@ -118,16 +119,16 @@ fn effect_accelerations_match_the_cpu_particle_by_particle() {
     let friction = EffectSpec::BoundaryFriction {
         kinematic_viscosity: 1.0e-3,
     };
-    let cases: [(&str, &FluidWorld, Vec<EffectSpec>); 5] = [
+    let xsph = EffectSpec::Xsph { factor: 0.05 };
+    let mut everything = EffectSpec::GAME_WATER.to_vec();
+    everything.push(xsph);
+    let cases: [(&str, &FluidWorld, Vec<EffectSpec>); 6] = [
         ("surface tension", &block, vec![tension]),
         ("adhesion", &block, vec![adhesion]),
         ("boundary friction", &block, vec![friction]),
+        ("XSPH", &block, vec![xsph]),
         ("game water", &block, EffectSpec::GAME_WATER.to_vec()),
-        (
-            "game water, grid walk",
-            &clumped,
-            EffectSpec::GAME_WATER.to_vec(),
-        ),
+        ("game water and XSPH, grid walk", &clumped, everything),
     ];
     for (name, world, effects) in cases {
         let (gpu, cpu) = effect_accelerations(&ctx, world, &effects, 0.001);

@@ -55,6 +55,10 @@ fn game_water_runs_on_the_gpu() {
     w.set_effects(EffectSpec::GAME_WATER.to_vec())
         .expect("valid effects");
     assert_eq!(check_supported(&w), Ok(()));
+    let mut w = world_with(SimulationSettings::default());
+    w.add_effect(EffectSpec::Xsph { factor: 0.05 })
+        .expect("valid effect");
+    assert_eq!(check_supported(&w), Ok(()), "XSPH");
     // adhesion alone, and surface tension without adhesion
     for (sigma, adhesion) in [(0.0, 0.5), (0.0728, 0.0)] {
         let mut w = world_with(SimulationSettings::default());
@@ -71,7 +75,6 @@ fn game_water_runs_on_the_gpu() {
 fn effects_the_gpu_does_not_run_are_refused_by_name_unless_switched_off() {
     let unsupported = [
         EffectKind::ImplicitViscosity,
-        EffectKind::Xsph,
         EffectKind::VorticityConfinement,
     ];
     for kind in unsupported {

@@ -54,6 +54,8 @@ struct Params {
     effects: vec4<f32>,
     // cohesion kernel 32/(π h⁹) and h⁶/64, adhesion kernel 0.007/h^3.25, λ
     effect_kernels: vec4<f32>,
+    // XSPH ε V (0: off), unused ×3
+    xsph: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;

@@ -6,7 +6,9 @@
 //   − β Σ_b λ Ψ_b A(r_ib) x̂_ib, K_ij = 2/(ρ̂_i + ρ̂_j), with the scaled normals
 //   n_i = h Σ_j V/ρ̂_j ∇W_ij of `surface_normals`;
 // - boundary friction (Akinci et al. 2012, the fluid's standard viscosity against boundary
-//   particles of mass ρ0 Ψ_b): a_i = 10 ν_b / ρ̂_i Σ_b Ψ_b (v_ib·x_ib)/(|x_ib|² + 0.01h²) ∇W_ib.
+//   particles of mass ρ0 Ψ_b): a_i = 10 ν_b / ρ̂_i Σ_b Ψ_b (v_ib·x_ib)/(|x_ib|² + 0.01h²) ∇W_ib;
+// - XSPH velocity smoothing (Monaghan 1989) as an acceleration:
+//   a_i = (ε V/dt) Σ_j (v_j − v_i) 2 W_ij/(ρ̂_i + ρ̂_j).
 //
 // The sums are accumulated per term (`Terms`) and scaled once, in `non_pressure`, as the CPU
 // scales each effect's sum.
@@ -14,6 +16,7 @@
 fn tension_on() -> bool { return P.effects.x > 0.0; }
 fn adhesion_on() -> bool { return P.effects.y > 0.0; }
 fn friction_on() -> bool { return P.effects.w > 0.0; }
+fn xsph_on() -> bool { return P.xsph.x > 0.0; }
 
 // Cohesion kernel C(r) (Akinci et al. 2013, eq. 2): attractive for h/2 < r ≤ h, repulsive below.
 fn cohesion_c(r: f32) -> f32 {
@@ -93,6 +96,8 @@ struct Terms {
     adhesion: vec3<f32>,
     // Σ_b Ψ_b (v_ib·x_ib)/(|x_ib|² + 0.01h²) ∇W_ib (boundary friction)
     friction: vec3<f32>,
+    // Σ_j (v_j − v_i) 2 W_ij/(ρ̂_i + ρ̂_j) (XSPH)
+    xsph: vec3<f32>,
 };
 
 // What particle i's state contributes to every pair term.
@@ -119,6 +124,10 @@ fn add_fluid(t: ptr<function, Terms>, i: u32, me: Own, j: u32, x_ij: vec3<f32>, 
         }
         (*t).tension = (*t).tension + f * (2.0 / (me.rho + rho_j));
     }
+    if (xsph_on()) {
+        let w = kernel_w(sqrt(r2));
+        (*t).xsph = (*t).xsph + (vel[j].xyz - me.v) * (2.0 * w / (me.rho + rho_j));
+    }
 }
 
 // Adds boundary neighbour k of particle i (x_ib = x_i − x_b, r2 = |x_ib|²) to the sums.
@@ -136,8 +145,9 @@ fn add_boundary(t: ptr<function, Terms>, me: Own, k: u32, x_ib: vec3<f32>, r2: f
 
 // The non-pressure sums of particle i, over its neighbour list or the grid.
 fn non_pressure_terms(i: u32, me: Own) -> Terms {
-    var t = Terms(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
-    let fluid = P.step.z > 0.0 || tension_on();
+    let zero = vec3<f32>(0.0);
+    var t = Terms(zero, zero, zero, zero, zero);
+    let fluid = P.step.z > 0.0 || tension_on() || xsph_on();
     let boundary = adhesion_on() || friction_on();
     if (!fluid && !boundary) {
         return t;

@@ -3,8 +3,8 @@
 
 // vtmp = v + dt (g + a_visc + a_effects): the standard explicit viscosity
 // a_visc = 2(d+2) ν Σ_j V/ρ̂_j (v_ij·x_ij)/(|x_ij|² + 0.01h²) ∇W_ij, d = 3 (Monaghan 2005; the
-// CPU's `ViscosityModel::Standard`), then surface tension, adhesion and boundary friction
-// (`effects.wgsl`), each sum scaled as the CPU scales it.
+// CPU's `ViscosityModel::Standard`), then surface tension, adhesion, boundary friction and
+// XSPH (`effects.wgsl`), each sum scaled as the CPU scales it.
 @compute @workgroup_size(256)
 fn non_pressure(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
@@ -31,6 +31,9 @@ fn non_pressure(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     if (friction_on()) {
         acc = acc + t.friction * (P.effects.w / rho_i);
+    }
+    if (xsph_on()) {
+        acc = acc + t.xsph * (P.xsph.x / dt());
     }
     vtmp[i] = vec4<f32>(me.v + acc * dt(), vi4.w);
 }
