@@ -70,6 +70,15 @@ fn effect_accelerations(
     let mut gpu_with = GpuWorld::from_world(ctx, &with).expect("GPU world");
     let mut gpu_without = GpuWorld::from_world(ctx, base).expect("GPU world");
     let mut without = base.clone();
+    // the explicit effects bound the step as on the CPU (the friction's ν_b included)
+    let (g, c) = (
+        gpu_with.step_limits(1.0).viscous,
+        with.step_limits(1.0).viscous,
+    );
+    assert!(
+        g == c || (g / c - 1.0).abs() < 1.0e-6,
+        "viscous step bound GPU {g} s, CPU {c} s"
+    );
     gpu_with.step(dt).expect("GPU step");
     gpu_without.step(dt).expect("GPU step");
     with.step(dt);
