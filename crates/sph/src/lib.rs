@@ -32,6 +32,7 @@
 //! ```
 
 pub mod boundary;
+pub mod carried;
 pub mod collider;
 pub mod effects;
 pub mod emitter;

@@ -116,8 +116,11 @@ impl ReadStamps {
 pub struct DensityFields<'a> {
     /// Normalised density ρ/ρ0 (fluid and boundary contributions, self term included).
     pub density: &'a mut [f32],
-    /// DFSPH factor α_i = 1 / (|Σ V∇W|² + Σ |V∇W|²); zero if requested off.
-    pub factor: &'a mut [f32],
+    /// Σ_j V∇W_ij + Σ_b Ψ_b∇W_ib, the gradient of the density with respect to the particle's
+    /// own position (what DFSPH's factor and similar diagonals are built from).
+    pub gradient_sum: &'a mut [Vec3],
+    /// Σ_j |V∇W_ij|² over the fluid neighbours.
+    pub gradient_square_sum: &'a mut [f32],
     /// Number of neighbours (fluid + boundary).
     pub neighbor_count: &'a mut [u32],
 }
@@ -158,9 +161,8 @@ impl NeighborLists {
     }
 
     /// Builds the lists for cell-sorted `position` (with `grid` built over it) and boundary
-    /// particles `boundary`, and computes densities (fluid particle rest volume `volume`) and,
-    /// if `with_factor`, the DFSPH factors.
-    #[allow(clippy::too_many_arguments)]
+    /// particles `boundary`, and computes densities (fluid particle rest volume `volume`) and
+    /// the kernel-gradient sums of [`DensityFields`].
     pub fn build<K: Kernel>(
         &mut self,
         kernel: &K,
@@ -168,7 +170,6 @@ impl NeighborLists {
         grid: &CellGrid,
         boundary: &Boundaries,
         volume: f32,
-        with_factor: bool,
         out: DensityFields<'_>,
     ) {
         let n = position.len();
@@ -181,7 +182,6 @@ impl NeighborLists {
         let h2 = h * h;
         let inv_cell = grid.inv_cell_size();
         let w0 = kernel.w_zero();
-        let factor_eps = 1.0e-6 / h2;
         let coincident = COINCIDENT * h;
         let coincident2 = coincident * coincident;
         let b_pos = &boundary.position;
@@ -193,136 +193,136 @@ impl NeighborLists {
         let (read, build) = self.read.begin(b_pos.len());
         let DensityFields {
             density,
-            factor,
+            gradient_sum,
+            gradient_square_sum,
             neighbor_count,
         } = out;
         self.chunks[..self.active]
             .par_iter_mut()
             .zip(density.par_chunks_mut(CHUNK))
-            .zip(factor.par_chunks_mut(CHUNK))
+            .zip(gradient_sum.par_chunks_mut(CHUNK))
+            .zip(gradient_square_sum.par_chunks_mut(CHUNK))
             .zip(neighbor_count.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(ci, (((chunk, density), factor), count))| {
-                let first = ci * CHUNK;
-                chunk.boundary_read = 0;
-                chunk.fluid.clear();
-                chunk.fluid_start.clear();
-                chunk.boundary.clear();
-                chunk.boundary_start.clear();
-                chunk.fluid_start.push(0);
-                chunk.boundary_start.push(0);
-                let mut fluid_cells = [(0u32, 0u32); 27];
-                // static cells, then kinematic cells
-                let mut boundary_cells = [(0u32, 0u32); 54];
-                let mut kinematic_cells = [(0u32, 0u32); 27];
-                let (mut nf, mut nb) = (0, 0);
-                let mut last_key = u64::MAX;
-                for local in 0..density.len() {
-                    let i = first + local;
-                    let xi = position[i];
-                    let key = grid.key_of(i);
-                    if key != last_key {
-                        last_key = key;
-                        let c = cell_of(xi, inv_cell);
-                        nf = grid.neighborhood(c, &mut fluid_cells);
-                        nb = 0;
-                        if has_boundary {
-                            let first: &mut [(u32, u32); 27] =
-                                (&mut boundary_cells[..27]).try_into().expect("27 of 54");
-                            nb = b_grid.neighborhood(c, first);
-                            let nk = k_grid.neighborhood(c, &mut kinematic_cells);
-                            for (to, &(a, b)) in
-                                boundary_cells[nb..].iter_mut().zip(&kinematic_cells[..nk])
-                            {
-                                *to = (a + k_offset, b + k_offset);
-                            }
-                            nb += nk;
-                            for &(a, b) in &boundary_cells[..nb] {
-                                if read[a as usize].swap(build, Ordering::Relaxed) != build {
-                                    chunk.boundary_read += (b - a) as usize;
+            .for_each(
+                |(ci, ((((chunk, density), gradient_sum), gradient_square_sum), count))| {
+                    let first = ci * CHUNK;
+                    chunk.boundary_read = 0;
+                    chunk.fluid.clear();
+                    chunk.fluid_start.clear();
+                    chunk.boundary.clear();
+                    chunk.boundary_start.clear();
+                    chunk.fluid_start.push(0);
+                    chunk.boundary_start.push(0);
+                    let mut fluid_cells = [(0u32, 0u32); 27];
+                    // static cells, then kinematic cells
+                    let mut boundary_cells = [(0u32, 0u32); 54];
+                    let mut kinematic_cells = [(0u32, 0u32); 27];
+                    let (mut nf, mut nb) = (0, 0);
+                    let mut last_key = u64::MAX;
+                    for local in 0..density.len() {
+                        let i = first + local;
+                        let xi = position[i];
+                        let key = grid.key_of(i);
+                        if key != last_key {
+                            last_key = key;
+                            let c = cell_of(xi, inv_cell);
+                            nf = grid.neighborhood(c, &mut fluid_cells);
+                            nb = 0;
+                            if has_boundary {
+                                let first: &mut [(u32, u32); 27] =
+                                    (&mut boundary_cells[..27]).try_into().expect("27 of 54");
+                                nb = b_grid.neighborhood(c, first);
+                                let nk = k_grid.neighborhood(c, &mut kinematic_cells);
+                                for (to, &(a, b)) in
+                                    boundary_cells[nb..].iter_mut().zip(&kinematic_cells[..nk])
+                                {
+                                    *to = (a + k_offset, b + k_offset);
+                                }
+                                nb += nk;
+                                for &(a, b) in &boundary_cells[..nb] {
+                                    if read[a as usize].swap(build, Ordering::Relaxed) != build {
+                                        chunk.boundary_read += (b - a) as usize;
+                                    }
                                 }
                             }
                         }
-                    }
-                    let mut rho = w0 * volume;
-                    let mut grad_sum = Vec3::ZERO;
-                    let mut grad_sq = 0.0;
-                    // Gather the candidates within h without branching on the distance
-                    // (a branch taken for about one candidate in seven mispredicts often),
-                    // then evaluate the kernel for those only.
-                    let total: usize = fluid_cells[..nf]
-                        .iter()
-                        .chain(&boundary_cells[..nb])
-                        .map(|&(a, b)| (b - a) as usize)
-                        .sum();
-                    if chunk.candidates.len() < total {
-                        chunk.candidates.resize(total, 0);
-                    }
-                    let buf = &mut chunk.candidates[..total];
-                    let mut m = 0;
-                    for &(a, b) in &fluid_cells[..nf] {
-                        let a = a as usize;
-                        for (k, xj) in position[a..b as usize].iter().enumerate() {
-                            let j = a + k;
-                            let r2 = (xi - *xj).length_squared();
-                            buf[m] = j as u32;
-                            m += usize::from(r2 < h2) & usize::from(j != i);
+                        let mut rho = w0 * volume;
+                        let mut grad_sum = Vec3::ZERO;
+                        let mut grad_sq = 0.0;
+                        // Gather the candidates within h without branching on the distance
+                        // (a branch taken for about one candidate in seven mispredicts often),
+                        // then evaluate the kernel for those only.
+                        let total: usize = fluid_cells[..nf]
+                            .iter()
+                            .chain(&boundary_cells[..nb])
+                            .map(|&(a, b)| (b - a) as usize)
+                            .sum();
+                        if chunk.candidates.len() < total {
+                            chunk.candidates.resize(total, 0);
                         }
-                    }
-                    for &j in &buf[..m] {
-                        let j = j as usize;
-                        let x_ij = xi - position[j];
-                        let r2 = x_ij.length_squared();
-                        let r = r2.sqrt();
-                        rho += volume * kernel.w(r);
-                        let grad = if r2 > coincident2 {
-                            kernel.grad_w(x_ij, r)
-                        } else {
-                            coincident_gradient(kernel, i, j, coincident)
-                        };
-                        grad_sum += grad * volume;
-                        grad_sq += grad.length_squared();
-                        chunk.fluid.push(Neighbor {
-                            index: j as u32,
-                            grad,
-                        });
-                    }
-                    let mut neighbors = m as u32;
-                    let mut m = 0;
-                    for &(a, b) in &boundary_cells[..nb] {
-                        let a = a as usize;
-                        for (k, xb) in b_pos[a..b as usize].iter().enumerate() {
-                            let r2 = (xi - *xb).length_squared();
-                            buf[m] = (a + k) as u32;
-                            m += usize::from(r2 < h2);
+                        let buf = &mut chunk.candidates[..total];
+                        let mut m = 0;
+                        for &(a, b) in &fluid_cells[..nf] {
+                            let a = a as usize;
+                            for (k, xj) in position[a..b as usize].iter().enumerate() {
+                                let j = a + k;
+                                let r2 = (xi - *xj).length_squared();
+                                buf[m] = j as u32;
+                                m += usize::from(r2 < h2) & usize::from(j != i);
+                            }
                         }
+                        for &j in &buf[..m] {
+                            let j = j as usize;
+                            let x_ij = xi - position[j];
+                            let r2 = x_ij.length_squared();
+                            let r = r2.sqrt();
+                            rho += volume * kernel.w(r);
+                            let grad = if r2 > coincident2 {
+                                kernel.grad_w(x_ij, r)
+                            } else {
+                                coincident_gradient(kernel, i, j, coincident)
+                            };
+                            grad_sum += grad * volume;
+                            grad_sq += grad.length_squared();
+                            chunk.fluid.push(Neighbor {
+                                index: j as u32,
+                                grad,
+                            });
+                        }
+                        let mut neighbors = m as u32;
+                        let mut m = 0;
+                        for &(a, b) in &boundary_cells[..nb] {
+                            let a = a as usize;
+                            for (k, xb) in b_pos[a..b as usize].iter().enumerate() {
+                                let r2 = (xi - *xb).length_squared();
+                                buf[m] = (a + k) as u32;
+                                m += usize::from(r2 < h2);
+                            }
+                        }
+                        for &j in &buf[..m] {
+                            let j = j as usize;
+                            let x_ij = xi - b_pos[j];
+                            let r = x_ij.length();
+                            let psi = b_vol[j];
+                            rho += psi * kernel.w(r);
+                            let grad = kernel.grad_w(x_ij, r);
+                            grad_sum += grad * psi;
+                            chunk.boundary.push(Neighbor {
+                                index: j as u32,
+                                grad,
+                            });
+                        }
+                        neighbors += m as u32;
+                        chunk.fluid_start.push(chunk.fluid.len() as u32);
+                        chunk.boundary_start.push(chunk.boundary.len() as u32);
+                        density[local] = rho;
+                        count[local] = neighbors;
+                        gradient_sum[local] = grad_sum;
+                        gradient_square_sum[local] = volume * volume * grad_sq;
                     }
-                    for &j in &buf[..m] {
-                        let j = j as usize;
-                        let x_ij = xi - b_pos[j];
-                        let r = x_ij.length();
-                        let psi = b_vol[j];
-                        rho += psi * kernel.w(r);
-                        let grad = kernel.grad_w(x_ij, r);
-                        grad_sum += grad * psi;
-                        chunk.boundary.push(Neighbor {
-                            index: j as u32,
-                            grad,
-                        });
-                    }
-                    neighbors += m as u32;
-                    chunk.fluid_start.push(chunk.fluid.len() as u32);
-                    chunk.boundary_start.push(chunk.boundary.len() as u32);
-                    density[local] = rho;
-                    count[local] = neighbors;
-                    factor[local] = if with_factor {
-                        let denom = grad_sum.length_squared() + volume * volume * grad_sq;
-                        if denom > factor_eps { 1.0 / denom } else { 0.0 }
-                    } else {
-                        0.0
-                    };
-                }
-            });
+                },
+            );
         self.boundary_active = self.chunks[..self.active]
             .iter()
             .map(|c| c.boundary_read)
@@ -443,7 +443,8 @@ mod tests {
             });
         b.prepare_near(&k, 0, Some((lo, hi)));
         let n = points.len();
-        let (mut d, mut f, mut c) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let (mut d, mut c) = (vec![0.0; n], vec![0; n]);
+        let (mut g, mut sq) = (vec![Vec3::ZERO; n], vec![0.0; n]);
         let mut lists = NeighborLists::default();
         lists.build(
             &k,
@@ -451,10 +452,10 @@ mod tests {
             &grid,
             &b,
             1e-3,
-            true,
             DensityFields {
                 density: &mut d,
-                factor: &mut f,
+                gradient_sum: &mut g,
+                gradient_square_sum: &mut sq,
                 neighbor_count: &mut c,
             },
         );
@@ -548,7 +549,8 @@ mod tests {
         let mut grid = CellGrid::new(2.0 * d);
         grid.build(&mut pts);
         let n = pts.len();
-        let (mut rho, mut f, mut c) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let (mut rho, mut c) = (vec![0.0; n], vec![0; n]);
+        let (mut g, mut sq) = (vec![Vec3::ZERO; n], vec![0.0; n]);
         let mut lists = NeighborLists::default();
         lists.build(
             &k,
@@ -556,10 +558,10 @@ mod tests {
             &grid,
             &Boundaries::default(),
             d * d * d,
-            true,
             DensityFields {
                 density: &mut rho,
-                factor: &mut f,
+                gradient_sum: &mut g,
+                gradient_square_sum: &mut sq,
                 neighbor_count: &mut c,
             },
         );
@@ -568,6 +570,9 @@ mod tests {
             .position(|p| (*p - Vec3::splat(0.3)).length() < 1e-4)
             .unwrap();
         assert!((rho[centre] - 1.0).abs() < 0.01, "{}", rho[centre]);
-        assert!(f[centre] > 0.0);
+        // inside a full lattice the density gradient vanishes by symmetry; its square sum
+        // (the DFSPH diagonal) does not
+        assert!(g[centre].length() * d < 1e-4, "{}", g[centre]);
+        assert!(sq[centre] * d * d > 0.1, "{}", sq[centre] * d * d);
     }
 }

@@ -1,10 +1,13 @@
 //! Structure-of-arrays storage of the fluid particles.
 //!
 //! Only the state that lives from one step to the next is stored here (positions, velocities,
-//! the pressure solvers' warm-start values and a stable id). Everything a step derives
-//! (densities, kernel gradients, factors) lives in scratch buffers of the solver so that
-//! reordering the particles by grid cell moves as little memory as possible.
+//! a stable id, and the scalars a solver carries across steps, e.g. DFSPH's warm-start κ, as
+//! named [`CarriedFields`] the storage moves without knowing their meaning). Everything a step
+//! derives (densities, kernel gradients, factors) lives in scratch buffers of the world and
+//! the solver, so that reordering the particles by grid cell moves as little memory as
+//! possible.
 
+use crate::carried::CarriedFields;
 use glam::Vec3;
 
 /// Fluid particles, one index per particle across all arrays.
@@ -14,15 +17,11 @@ pub struct Particles {
     pub position: Vec<Vec3>,
     /// Velocities (m/s).
     pub velocity: Vec<Vec3>,
-    /// Pressure variable of the density solve, p/ρ² · ρ0 (m²/s²), kept for warm starts.
-    pub pressure_kappa: Vec<f32>,
-    /// Pressure variable of the divergence solve (m²/s²), kept for warm starts.
-    pub divergence_kappa: Vec<f32>,
     /// Stable identifier: survives reordering; new particles get fresh ids.
     pub id: Vec<u32>,
+    carried: CarriedFields,
     next_id: u32,
     scratch_vec3: Vec<Vec3>,
-    scratch_f32: Vec<f32>,
     scratch_u32: Vec<u32>,
 }
 
@@ -38,8 +37,7 @@ impl Particles {
     pub fn reserve(&mut self, additional: usize) {
         self.position.reserve(additional);
         self.velocity.reserve(additional);
-        self.pressure_kappa.reserve(additional);
-        self.divergence_kappa.reserve(additional);
+        self.carried.reserve(additional);
         self.id.reserve(additional);
     }
 
@@ -61,8 +59,7 @@ impl Particles {
         self.next_id = self.next_id.wrapping_add(1);
         self.position.push(position);
         self.velocity.push(velocity);
-        self.pressure_kappa.push(0.0);
-        self.divergence_kappa.push(0.0);
+        self.carried.push_zero();
         self.id.push(id);
         id
     }
@@ -71,8 +68,7 @@ impl Particles {
     pub fn swap_remove(&mut self, i: usize) {
         self.position.swap_remove(i);
         self.velocity.swap_remove(i);
-        self.pressure_kappa.swap_remove(i);
-        self.divergence_kappa.swap_remove(i);
+        self.carried.swap_remove(i);
         self.id.swap_remove(i);
     }
 
@@ -88,8 +84,7 @@ impl Particles {
             if write != read {
                 self.position[write] = self.position[read];
                 self.velocity[write] = self.velocity[read];
-                self.pressure_kappa[write] = self.pressure_kappa[read];
-                self.divergence_kappa[write] = self.divergence_kappa[read];
+                self.carried.copy_row(read, write);
                 self.id[write] = self.id[read];
             }
             write += 1;
@@ -102,9 +97,40 @@ impl Particles {
     pub fn truncate(&mut self, len: usize) {
         self.position.truncate(len);
         self.velocity.truncate(len);
-        self.pressure_kappa.truncate(len);
-        self.divergence_kappa.truncate(len);
+        self.carried.truncate(len);
         self.id.truncate(len);
+    }
+
+    /// The scalars solvers carry from one step to the next (see [`CarriedFields`]).
+    pub fn carried(&self) -> &CarriedFields {
+        &self.carried
+    }
+
+    /// The carried scalars for writing (their rows cannot be added or removed here: they
+    /// follow the particles).
+    pub fn carried_mut(&mut self) -> &mut CarriedFields {
+        &mut self.carried
+    }
+
+    /// Registers the carried field `name` (0 for every particle if new) and keeps its length
+    /// equal to the particle count (allocation-free when nothing changed).
+    pub fn carry(&mut self, name: &'static str) {
+        let n = self.len();
+        self.carried.register(name, n);
+    }
+
+    /// Keeps only the carried fields named in `names`, each registered and sized.
+    pub fn carry_only(&mut self, names: &[&'static str]) {
+        self.carried.retain(names);
+        for name in names {
+            self.carry(name);
+        }
+    }
+
+    /// What a step reads and writes: positions, velocities and the carried scalars, borrowed
+    /// apart.
+    pub fn step_view(&mut self) -> (&[Vec3], &mut [Vec3], &mut CarriedFields) {
+        (&self.position, &mut self.velocity, &mut self.carried)
     }
 
     /// Removes every particle (capacity is kept).
@@ -118,8 +144,7 @@ impl Particles {
         debug_assert_eq!(order.len(), self.len());
         gather(&mut self.position, order, &mut self.scratch_vec3);
         gather(&mut self.velocity, order, &mut self.scratch_vec3);
-        gather(&mut self.pressure_kappa, order, &mut self.scratch_f32);
-        gather(&mut self.divergence_kappa, order, &mut self.scratch_f32);
+        self.carried.permute(order);
         gather(&mut self.id, order, &mut self.scratch_u32);
     }
 }
@@ -140,7 +165,10 @@ mod tests {
         let mut p = Particles::default();
         for i in 0..5 {
             p.push(Vec3::splat(i as f32), Vec3::X * i as f32);
-            p.pressure_kappa[i] = i as f32 * 10.0;
+        }
+        p.carry("k");
+        for i in 0..5 {
+            p.carried_mut().expect_mut("k")[i] = i as f32 * 10.0;
         }
         p.permute(&[4, 3, 2, 1, 0]);
         assert_eq!(p.id, vec![4, 3, 2, 1, 0]);
@@ -148,12 +176,13 @@ mod tests {
             let id = p.id[k] as f32;
             assert_eq!(p.position[k], Vec3::splat(id));
             assert_eq!(p.velocity[k], Vec3::X * id);
-            assert_eq!(p.pressure_kappa[k], id * 10.0);
+            assert_eq!(p.carried().get("k").unwrap()[k], id * 10.0);
         }
         let gone = p.remove_where(|i| i % 2 == 0);
         assert_eq!(gone, 3);
         assert_eq!(p.id, vec![3, 1]);
         assert_eq!(p.position[1], Vec3::splat(1.0));
+        assert_eq!(p.carried().get("k"), Some(&[30.0, 10.0][..]));
         assert_eq!(p.push(Vec3::ZERO, Vec3::ZERO), 5, "ids are never reused");
     }
 }

@@ -529,10 +529,10 @@ impl FluidWorld {
             &self.grid,
             &self.boundaries,
             volume,
-            self.solver.needs_factor(),
             DensityFields {
                 density: &mut self.fields.density,
-                factor: &mut self.fields.factor,
+                gradient_sum: &mut self.fields.gradient_sum,
+                gradient_square_sum: &mut self.fields.gradient_square_sum,
                 neighbor_count: &mut self.fields.neighbor_count,
             },
         );
@@ -551,26 +551,29 @@ impl FluidWorld {
         let t_neighbors = Instant::now();
 
         let base_viscosity = self.base_viscosity();
+        self.particles.carry_only(self.solver.carried_fields());
+        let (position, velocity, carried) = self.particles.step_view();
         let mut ctx = StepContext {
             kernel,
             dt,
             rest_density: s.rest_density,
             volume,
-            position: &self.particles.position,
-            velocity: &mut self.particles.velocity,
-            pressure_kappa: &mut self.particles.pressure_kappa,
-            divergence_kappa: &mut self.particles.divergence_kappa,
+            position,
+            velocity,
+            carried,
             neighbors: &self.neighbors,
             boundary: &self.boundaries,
             fields: &mut self.fields,
             stats: &mut stats,
         };
+        // what the solves derive from the neighbour build (DFSPH's factors)
+        self.solver.prepare(&mut ctx);
         // the separation-speed guard (crate::guards) watches both solves of DFSPH
         let separation = self
             .guards
             .limits_separation()
             .then_some(self.guards.max_separation_speed);
-        let guard_divergence = separation.filter(|_| self.solver.needs_factor());
+        let guard_divergence = separation.filter(|_| self.solver.has_divergence_solve());
         if guard_divergence.is_some() {
             snapshot(&mut ctx.fields.velocity_before, ctx.velocity);
         }

@@ -387,11 +387,19 @@ impl GpuWorld {
         let p = &world.particles;
         let pos: Vec<[f32; 4]> = p.position.iter().map(|x| [x.x, x.y, x.z, 0.0]).collect();
         let vel: Vec<[f32; 4]> = p.velocity.iter().map(|v| [v.x, v.y, v.z, 0.0]).collect();
-        let kappa: Vec<[f32; 2]> = p
-            .pressure_kappa
-            .iter()
-            .zip(&p.divergence_kappa)
-            .map(|(a, b)| [*a, *b])
+        // the CPU DFSPH's warm start, if the world ran it (zeros otherwise)
+        let carried = |name| p.carried().get(name).filter(|k| k.len() == n);
+        let (density_kappa, divergence_kappa) = (
+            carried(sph::solver::DENSITY_KAPPA),
+            carried(sph::solver::DIVERGENCE_KAPPA),
+        );
+        let kappa: Vec<[f32; 2]> = (0..n)
+            .map(|i| {
+                [
+                    density_kappa.map_or(0.0, |k| k[i]),
+                    divergence_kappa.map_or(0.0, |k| k[i]),
+                ]
+            })
             .collect();
         q.write_buffer(&buffers.pos, 0, bytemuck::cast_slice(&pos));
         q.write_buffer(&buffers.vel, 0, bytemuck::cast_slice(&vel));
@@ -1201,14 +1209,19 @@ impl GpuWorld {
         for (x, v) in x.into_iter().zip(v) {
             p.push(x, v);
         }
-        for (k, (kappa, id)) in bytemuck::cast_slice::<u8, [f32; 2]>(&kappa)
-            .iter()
-            .zip(bytemuck::cast_slice::<u8, u32>(&ids))
+        let kappa = bytemuck::cast_slice::<u8, [f32; 2]>(&kappa);
+        for (k, id) in bytemuck::cast_slice::<u8, u32>(&ids).iter().enumerate() {
+            p.id[k] = *id;
+        }
+        // the GPU's warm start becomes the CPU DFSPH's carried κ
+        for (slot, name) in [sph::solver::DENSITY_KAPPA, sph::solver::DIVERGENCE_KAPPA]
+            .into_iter()
             .enumerate()
         {
-            p.pressure_kappa[k] = kappa[0];
-            p.divergence_kappa[k] = kappa[1];
-            p.id[k] = *id;
+            p.carry(name);
+            for (dst, src) in p.carried_mut().expect_mut(name).iter_mut().zip(kappa) {
+                *dst = src[slot];
+            }
         }
         world.set_clock(self.time, self.steps);
         Ok(())

@@ -107,7 +107,8 @@ mod tests {
         let mut grid = CellGrid::new(h);
         grid.build(&mut pts);
         let n = pts.len();
-        let (mut rho, mut f, mut c) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let (mut rho, mut c) = (vec![0.0; n], vec![0; n]);
+        let (mut g, mut sq) = (vec![Vec3::ZERO; n], vec![0.0; n]);
         let mut lists = NeighborLists::default();
         let boundary = Boundaries::default();
         lists.build(
@@ -116,10 +117,10 @@ mod tests {
             &grid,
             &boundary,
             d * d * d,
-            false,
             DensityFields {
                 density: &mut rho,
-                factor: &mut f,
+                gradient_sum: &mut g,
+                gradient_square_sum: &mut sq,
                 neighbor_count: &mut c,
             },
         );

@@ -8,8 +8,13 @@
 //! e_i = dt ρ̇_i (divergence solve) by −dt² (JJᵀκ)_i, so each solve is the linear system
 //! A κ = e / dt² with the symmetric positive semi-definite A = JJᵀ, restricted to the
 //! particles that carry pressure (κ ≥ 0: water pushes, never pulls). The diagonal of A is
-//! 1/α_i = |Σ_j V∇W_ij + Σ_b Ψ_b∇W_ib|² + Σ_j V²|∇W_ij|², the DFSPH factor of the neighbour
-//! build.
+//! 1/α_i = |Σ_j V∇W_ij + Σ_b Ψ_b∇W_ib|² + Σ_j V²|∇W_ij|², the DFSPH factor, which the solver
+//! derives in [`PressureSolver::prepare`] from the two gradient sums of the neighbour build.
+//!
+//! Both solves' κ live from one step to the next (the warm start) as the carried particle
+//! fields [`DENSITY_KAPPA`] and [`DIVERGENCE_KAPPA`] (see [`crate::carried`]): they follow their
+//! particles through every reorder, removal and addition; the factors and the solves' work
+//! buffers belong to the solver and are rebuilt every step.
 //!
 //! Three methods solve it (see [`DfsphMethod`] and `docs/deep_water.md` for the comparison):
 //!
@@ -44,6 +49,14 @@ use crate::kernel::Kernel;
 use crate::neighbors::{Neighbor, NeighborLists};
 use glam::Vec3;
 use rayon::prelude::*;
+
+/// Carried particle field of the density solve's pressure variable κ = ρ0 p / ρ² (m²/s²),
+/// kept for the warm start.
+pub const DENSITY_KAPPA: &str = "dfsph.density_kappa";
+
+/// Carried particle field of the divergence solve's pressure variable (m²/s²), kept for the
+/// warm start.
+pub const DIVERGENCE_KAPPA: &str = "dfsph.divergence_kappa";
 
 /// Fewer neighbours than this and a particle is treated as free surface in the divergence
 /// solve (its divergence is not corrected), as in Bender & Koschier's implementation.
@@ -137,7 +150,9 @@ pub struct Dfsph {
     /// (1: the wall term Ψ_b κ_i ∇W_ib; 2: the symmetric mirrored term, see
     /// [`BOUNDARY_MIRROR`]); the old Jacobi scheme always uses 1.
     pub boundary_mirror: f32,
-    work: Work,
+    /// DFSPH factors α_i of this step (see [`PressureSolver::prepare`]).
+    factor: Vec<f32>,
+    work: Box<Work>,
     b_vol: Vec<f32>,
 }
 
@@ -193,7 +208,8 @@ impl Dfsph {
             warm_start,
             method,
             boundary_mirror: DEFAULT_BOUNDARY_MIRROR,
-            work: Work::default(),
+            factor: Vec::new(),
+            work: Box::default(),
             b_vol: Vec::new(),
         }
     }
@@ -204,6 +220,16 @@ impl Dfsph {
 enum Solve {
     Density,
     Divergence,
+}
+
+impl Solve {
+    /// The carried field that holds this solve's κ.
+    fn carried_field(self) -> &'static str {
+        match self {
+            Solve::Density => DENSITY_KAPPA,
+            Solve::Divergence => DIVERGENCE_KAPPA,
+        }
+    }
 }
 
 /// Rate of density change Σ_j V (v_i − v_j)·∇W_ij + Σ_b Ψ_b (v_i − v_b)·∇W_ib.
@@ -624,14 +650,11 @@ impl Dfsph {
             ),
             Solve::Divergence => (self.max_divergence_error, 1, self.max_divergence_iterations),
         };
-        let kappa: &mut [f32] = match which {
-            Solve::Density => &mut *ctx.pressure_kappa,
-            Solve::Divergence => &mut *ctx.divergence_kappa,
-        };
+        let kappa = ctx.carried.expect_mut(which.carried_field());
         let fields = &mut *ctx.fields;
         let delta = &mut fields.scratch;
         let density = &fields.density;
-        let factor = &fields.factor;
+        let factor = &self.factor;
         let count = &fields.neighbor_count;
         let b_vel = &ctx.boundary.velocity;
         let b_vol = &ctx.boundary.volume;
@@ -715,10 +738,7 @@ impl Dfsph {
             ),
             Solve::Divergence => (self.max_divergence_error, 1, self.max_divergence_iterations),
         };
-        let kappa: &mut [f32] = match which {
-            Solve::Density => &mut *ctx.pressure_kappa,
-            Solve::Divergence => &mut *ctx.divergence_kappa,
-        };
+        let kappa = ctx.carried.expect_mut(which.carried_field());
         let fields = &*ctx.fields;
         // the old scheme keeps its single mirrored pressure (see BOUNDARY_MIRROR)
         let b_vol: &[f32] = if self.method == DfsphMethod::Jacobi || self.boundary_mirror == 1.0 {
@@ -734,7 +754,7 @@ impl Dfsph {
             dt: ctx.dt,
             volume: ctx.volume,
             density: &fields.density,
-            factor: &fields.factor,
+            factor: &self.factor,
             count: &fields.neighbor_count,
             b_vel: &ctx.boundary.velocity,
             b_vol,
@@ -764,8 +784,30 @@ impl Dfsph {
 }
 
 impl PressureSolver for Dfsph {
-    fn needs_factor(&self) -> bool {
-        true
+    fn carried_fields(&self) -> &'static [&'static str] {
+        &[DENSITY_KAPPA, DIVERGENCE_KAPPA]
+    }
+
+    fn has_divergence_solve(&self) -> bool {
+        self.divergence_solve
+    }
+
+    /// α_i = 1 / (|Σ V∇W|² + Σ |V∇W|²) from the neighbour build's gradient sums; 0 where the
+    /// denominator vanishes (an isolated particle carries no pressure).
+    fn prepare<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>) {
+        let h = ctx.kernel.support_radius();
+        let eps = 1.0e-6 / (h * h);
+        let fields = &*ctx.fields;
+        self.factor.resize(fields.gradient_sum.len(), 0.0);
+        self.factor
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .zip(fields.gradient_sum.par_iter())
+            .zip(fields.gradient_square_sum.par_iter())
+            .for_each(|((a, g), &sq)| {
+                let denom = g.length_squared() + sq;
+                *a = if denom > eps { 1.0 / denom } else { 0.0 };
+            });
     }
 
     fn divergence<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>) {
@@ -787,10 +829,11 @@ impl PressureSolver for Dfsph {
         // and p = ρ0 ρ̂² κ. (The density solve's κ alone falls short of hydrostatics wherever
         // the divergence solve carries part of the load: by about 30 % at 0.05 %.)
         let rho0 = ctx.rest_density;
-        let divergence: &[f32] = if self.divergence_solve {
-            &*ctx.divergence_kappa
-        } else {
-            &[]
+        let carried = &*ctx.carried;
+        let density_kappa = carried.get(DENSITY_KAPPA).unwrap_or(&[]);
+        let divergence = match self.divergence_solve {
+            true => carried.get(DIVERGENCE_KAPPA).unwrap_or(&[]),
+            false => &[],
         };
         for (i, (p, &rho)) in ctx
             .fields
@@ -799,7 +842,8 @@ impl PressureSolver for Dfsph {
             .zip(&ctx.fields.density)
             .enumerate()
         {
-            let k = ctx.pressure_kappa[i] + divergence.get(i).copied().unwrap_or(0.0);
+            let k = density_kappa.get(i).copied().unwrap_or(0.0)
+                + divergence.get(i).copied().unwrap_or(0.0);
             *p = k * rho0 * rho * rho;
         }
     }

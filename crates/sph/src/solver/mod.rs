@@ -1,6 +1,7 @@
 //! Pressure solvers and the per-step data they share.
 //!
-//! A step is: neighbour search and densities → [`PressureSolver::divergence`] (DFSPH only) →
+//! A step is: neighbour search and densities → [`PressureSolver::prepare`] →
+//! [`PressureSolver::divergence`] (DFSPH only) →
 //! non-pressure accelerations (gravity, viscosity) applied to the velocities →
 //! [`PressureSolver::pressure`] → position update. For the explicit solvers (Müller 2003,
 //! WCSPH) this ordering is exactly symplectic Euler, because their pressure accelerations
@@ -10,11 +11,14 @@ mod dfsph;
 mod muller2003;
 mod wcsph;
 
-pub use dfsph::{BOUNDARY_MIRROR, DEFAULT_BOUNDARY_MIRROR, Dfsph, DfsphMethod};
+pub use dfsph::{
+    BOUNDARY_MIRROR, DEFAULT_BOUNDARY_MIRROR, DENSITY_KAPPA, DIVERGENCE_KAPPA, Dfsph, DfsphMethod,
+};
 pub use muller2003::Muller2003;
 pub use wcsph::Wcsph;
 
 use crate::boundary::Boundaries;
+use crate::carried::CarriedFields;
 use crate::kernel::Kernel;
 use crate::neighbors::NeighborLists;
 use crate::settings::SolverSettings;
@@ -26,8 +30,11 @@ use glam::Vec3;
 pub struct Fields {
     /// Normalised density ρ/ρ0.
     pub density: Vec<f32>,
-    /// DFSPH factor α.
-    pub factor: Vec<f32>,
+    /// Σ_j V∇W_ij + Σ_b Ψ_b∇W_ib (1/m), from the neighbour build: with
+    /// [`Fields::gradient_square_sum`] what pressure solvers build their diagonals from.
+    pub gradient_sum: Vec<Vec3>,
+    /// Σ_j |V∇W_ij|² over the fluid neighbours (1/m²), from the neighbour build.
+    pub gradient_square_sum: Vec<f32>,
     /// Neighbour count (fluid + boundary).
     pub neighbor_count: Vec<u32>,
     /// Pressure (Pa), for display and analysis.
@@ -47,7 +54,8 @@ impl Fields {
     /// Sizes every array for `n` particles (allocation-free once capacity suffices).
     pub fn resize(&mut self, n: usize) {
         self.density.resize(n, 1.0);
-        self.factor.resize(n, 0.0);
+        self.gradient_sum.resize(n, Vec3::ZERO);
+        self.gradient_square_sum.resize(n, 0.0);
         self.neighbor_count.resize(n, 0);
         self.pressure.resize(n, 0.0);
         self.acceleration.resize(n, Vec3::ZERO);
@@ -70,10 +78,9 @@ pub struct StepContext<'a, K: Kernel> {
     pub position: &'a [Vec3],
     /// Velocities, updated in place.
     pub velocity: &'a mut [Vec3],
-    /// Warm-start pressure variable of the density solve.
-    pub pressure_kappa: &'a mut [f32],
-    /// Warm-start pressure variable of the divergence solve.
-    pub divergence_kappa: &'a mut [f32],
+    /// The scalars solvers carry from step to step, with every field the solver declared in
+    /// [`PressureSolver::carried_fields`] registered and sized.
+    pub carried: &'a mut CarriedFields,
     /// Neighbour lists with kernel gradients.
     pub neighbors: &'a NeighborLists,
     /// Boundary particles.
@@ -86,10 +93,20 @@ pub struct StepContext<'a, K: Kernel> {
 
 /// A pressure solver.
 pub trait PressureSolver {
-    /// Whether the neighbour build must compute the DFSPH factors.
-    fn needs_factor(&self) -> bool {
+    /// Names of the per-particle scalars the solver keeps from one step to the next (e.g. a
+    /// warm-start pressure): the world stores them with the particles, where they follow
+    /// every reorder, removal and addition (see [`crate::carried`]).
+    fn carried_fields(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// Whether [`PressureSolver::divergence`] changes the velocities (the separation-speed
+    /// guard then watches it too).
+    fn has_divergence_solve(&self) -> bool {
         false
     }
+    /// Derives what the solves of this step need from the neighbour build (e.g. DFSPH's
+    /// factors); called once per step before [`PressureSolver::divergence`].
+    fn prepare<K: Kernel>(&mut self, _ctx: &mut StepContext<'_, K>) {}
     /// Makes the velocity field divergence-free (DFSPH); no-op for the others.
     fn divergence<K: Kernel>(&mut self, _ctx: &mut StepContext<'_, K>) {}
     /// Applies pressure to the velocities and writes the pressure field.
@@ -152,8 +169,24 @@ impl Solver {
 }
 
 impl PressureSolver for Solver {
-    fn needs_factor(&self) -> bool {
-        matches!(self, Solver::Dfsph(_))
+    fn carried_fields(&self) -> &'static [&'static str] {
+        match self {
+            Solver::Muller2003(s) => s.carried_fields(),
+            Solver::Wcsph(s) => s.carried_fields(),
+            Solver::Dfsph(s) => s.carried_fields(),
+        }
+    }
+    fn has_divergence_solve(&self) -> bool {
+        match self {
+            Solver::Muller2003(s) => s.has_divergence_solve(),
+            Solver::Wcsph(s) => s.has_divergence_solve(),
+            Solver::Dfsph(s) => s.has_divergence_solve(),
+        }
+    }
+    fn prepare<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>) {
+        if let Solver::Dfsph(s) = self {
+            s.prepare(ctx)
+        }
     }
     fn divergence<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>) {
         if let Solver::Dfsph(s) = self {

@@ -701,8 +701,7 @@ pub(super) fn open_scene_recycles(solver: SolverKind) -> Outcome {
         [
             p.position.capacity(),
             p.velocity.capacity(),
-            p.pressure_kappa.capacity(),
-            p.divergence_kappa.capacity(),
+            p.carried().capacity(),
             p.id.capacity(),
         ]
     };
