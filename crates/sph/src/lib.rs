@@ -6,6 +6,7 @@
 //! | piece | module |
 //! | --- | --- |
 //! | particles as structure of arrays | [`particles`] |
+//! | per-particle state a solver keeps across steps (DFSPH's warm start) | [`carried`] |
 //! | uniform grid, z-order sorted | [`grid`], [`neighbors`] |
 //! | kernels: cubic spline, Wendland C2, Müller 2003 set | [`kernel`] |
 //! | solvers: Müller 2003, WCSPH, DFSPH | [`solver`], [`settings::SolverSettings`] |
