@@ -7,7 +7,9 @@
 //! error, collapsing from rest under gravity; `--steps` fixed steps of 1 ms are timed after
 //! `WARMUP` untimed ones. The sizes are 8k, 64k, 256k and 1M particles; a size whose
 //! estimated run (from the last size's time per particle-step) exceeds `--budget` seconds is
-//! left out and listed as such.
+//! left out and listed as such. The 8k scene runs once more on both backends with the
+//! plugin's default effects, `EffectSpec::GAME_WATER` (viscosity, surface tension with
+//! adhesion, wall friction), in the same run.
 
 use serde_json::{Value, json};
 use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
@@ -29,6 +31,8 @@ const DT: f32 = 1.0e-3;
 #[derive(Debug, Clone)]
 struct Row {
     backend: &'static str,
+    /// The declared effects: "none" or "game water".
+    effects: &'static str,
     particles: usize,
     boundary: usize,
     steps: u32,
@@ -47,6 +51,7 @@ impl Row {
     fn json(&self) -> Value {
         json!({
             "backend": self.backend,
+            "effects": self.effects,
             "particles": self.particles,
             "boundary_particles": self.boundary,
             "steps": self.steps,
@@ -105,6 +110,7 @@ fn run_gpu(ctx: &GpuContext, world: &FluidWorld, steps: u32) -> Result<Row, Stri
     let n = steps as f64;
     Ok(Row {
         backend: "gpu",
+        effects: effects_name(world),
         particles: gpu.len(),
         boundary: gpu.boundary_particles(),
         steps,
@@ -130,8 +136,10 @@ fn run_cpu(mut world: FluidWorld, steps: u32) -> Row {
     }
     let ms = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
     let n = steps as f64;
+    let effects = effects_name(&world);
     Row {
         backend: "cpu",
+        effects,
         particles: world.len(),
         boundary: world.boundaries.particle_count(),
         steps,
@@ -143,6 +151,17 @@ fn run_cpu(mut world: FluidWorld, steps: u32) -> Row {
     }
 }
 
+/// "game water" if `world` declares the plugin's default effects, "none" if it declares none.
+fn effects_name(world: &FluidWorld) -> &'static str {
+    if world.effects().is_empty() {
+        "none"
+    } else if world.effects() == EffectSpec::GAME_WATER.as_slice() {
+        "game water"
+    } else {
+        "other"
+    }
+}
+
 /// Estimated seconds of a run of `steps` (plus warm-up) at `particles`, from the last run's
 /// time per particle-step.
 fn estimate(last: Option<&Row>, particles: usize, steps: u32) -> f64 {
@@ -151,13 +170,36 @@ fn estimate(last: Option<&Row>, particles: usize, steps: u32) -> f64 {
     })
 }
 
-fn markdown(adapter: &str, software: bool, rows: &[Row], skipped: &[String], steps: u32) -> String {
+/// The 1-minute load average and the cores of the host (Linux `/proc/loadavg`), if known.
+fn host_load() -> Option<(f32, usize)> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let load = text.split_whitespace().next()?.parse().ok()?;
+    let cores = std::thread::available_parallelism().ok()?.get();
+    Some((load, cores))
+}
+
+fn markdown(
+    adapter: &str,
+    software: bool,
+    rows: &[Row],
+    skipped: &[String],
+    steps: u32,
+    load: Option<(f32, usize)>,
+) -> String {
     let mut md = String::from("# The GPU backend: dam-break family\n\n");
     md.push_str(&format!(
         "Written by `sph bench gpu` (`crates/sph_cli/src/gpu_bench.rs`). Adapter: **{adapter}**; \
-         CPU backend: {} rayon threads.\n\n",
+         CPU backend: {} rayon threads.",
         sph::rayon_threads()
     ));
+    if let Some((load, cores)) = load {
+        md.push_str(&format!(
+            " Host load average when the run started and ended (the larger): {load:.1} on \
+             {cores} cores; a load above the core count means other work shared the cores and \
+             the wall times are inflated and noisy."
+        ));
+    }
+    md.push_str("\n\n");
     if software {
         md.push_str(
             "**These GPU figures are not GPU figures.** The adapter is a software driver that \
@@ -174,16 +216,24 @@ fn markdown(adapter: &str, software: bool, rows: &[Row], skipped: &[String], ste
          time per step, including the waits for the convergence checks; syncs/step counts \
          those waits. From rest the solves converge at their minimum iteration counts, so the \
          rows compare the cost of a step at equal work, not the iteration counts of a \
-         developed flow.\n\n",
+         developed flow. The rows with effects \"game water\" step the 8k scene with the \
+         plugin's default effects (`EffectSpec::GAME_WATER`: standard viscosity ν = 10⁻³ m²/s, \
+         surface tension 0.0728 N/m with adhesion 0.5 N/m, wall friction ν_b = 10⁻³ m²/s), \
+         which the GPU runs with the CPU's formulation.\n\n\
+         Effects the GPU runs: `Viscosity` (standard model), `SurfaceTension` (with adhesion), \
+         `BoundaryFriction`, `Xsph`. Refused by name (the scene stays on the CPU): \
+         `ImplicitViscosity`, `VorticityConfinement`, `Viscosity` of the `MullerLaplacian` \
+         model, custom forces.\n\n",
         RADIUS * 100.0,
         DT * 1e3
     ));
-    md.push_str("| backend | particles | boundary | ms/step | particle-steps/s | density iterations | divergence iterations | mean density error | syncs/step |\n");
-    md.push_str("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    md.push_str("| backend | effects | particles | boundary | ms/step | particle-steps/s | density iterations | divergence iterations | mean density error | syncs/step |\n");
+    md.push_str("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
     for r in rows {
         md.push_str(&format!(
-            "| {} | {} | {} | {:.1} | {:.3e} | {:.1} | {:.1} | {:.3} % | {:.1} |\n",
+            "| {} | {} | {} | {} | {:.1} | {:.3e} | {:.1} | {:.1} | {:.3} % | {:.1} |\n",
             r.backend,
+            r.effects,
             r.particles,
             r.boundary,
             r.ms_per_step,
@@ -224,6 +274,7 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
     };
     let with_cpu = get("no-cpu").is_none_or(|v| v == "false");
     let path = get("markdown").unwrap_or_else(|| "docs/gpu.md".into());
+    let load_at_start = host_load();
     let ctx = GpuContext::headless().map_err(|e| e.to_string())?;
     let adapter = ctx.describe();
     let software = ctx.is_software();
@@ -275,7 +326,31 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
             }
         }
     }
-    let md = markdown(&adapter, software, &rows, &skipped, steps);
+    // the smallest size again with the plugin's default effects, both backends
+    let mut water = scene(SIZES[0]);
+    water
+        .set_effects(EffectSpec::GAME_WATER.to_vec())
+        .map_err(|e| e.to_string())?;
+    let n = water.len();
+    eprintln!("GPU, {n} particles, game water ...");
+    match run_gpu(&ctx, &water, steps) {
+        Ok(r) => {
+            eprintln!("  {:.1} ms/step", r.ms_per_step);
+            rows.push(r);
+        }
+        Err(e) => skipped.push(format!("GPU at {n} particles with game water: {e}")),
+    }
+    if with_cpu {
+        eprintln!("CPU, {n} particles, game water ...");
+        let r = run_cpu(water, steps);
+        eprintln!("  {:.1} ms/step", r.ms_per_step);
+        rows.push(r);
+    }
+    let load = match (load_at_start, host_load()) {
+        (Some((a, cores)), Some((b, _))) => Some((a.max(b), cores)),
+        (a, b) => a.or(b),
+    };
+    let md = markdown(&adapter, software, &rows, &skipped, steps, load);
     if let Some(dir) = std::path::Path::new(&path).parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
@@ -292,6 +367,7 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
         "software_adapter": software,
         "gpu_figures": if software { "pending: a software adapter's figures are not GPU figures" } else { "measured" },
         "steps": steps,
+        "host_load_average": load.map(|(l, _)| l),
         "rows": rows.iter().map(Row::json).collect::<Vec<_>>(),
         "skipped": skipped,
     });
