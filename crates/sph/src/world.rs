@@ -376,6 +376,10 @@ impl FluidWorld {
 
     /// Advances by `frame_time` seconds in substeps chosen by the time-step mode.
     pub fn advance(&mut self, frame_time: f32) -> FrameStats {
+        on_pool(|| self.advance_here(frame_time))
+    }
+
+    fn advance_here(&mut self, frame_time: f32) -> FrameStats {
         let mut frame = FrameStats {
             dt_min: f32::INFINITY,
             ..Default::default()
@@ -418,7 +422,7 @@ impl FluidWorld {
                         1
                     };
                     for _ in 0..parts {
-                        let s = self.step(dt / parts as f32);
+                        let s = self.step_here(dt / parts as f32);
                         record(&mut frame, &s, soft_speed);
                     }
                     self.fixed_remainder -= dt as f64;
@@ -446,7 +450,7 @@ impl FluidWorld {
                     let dt = want.clamp(dt_min, dt_max) as f64;
                     let n = (remaining / dt).ceil().max(1.0);
                     let dt = (remaining / n) as f32;
-                    let s = self.step(dt);
+                    let s = self.step_here(dt);
                     record(&mut frame, &s, soft_speed);
                     remaining -= dt as f64;
                 }
@@ -462,6 +466,10 @@ impl FluidWorld {
 
     /// Takes one step of size `dt` (s). Non-finite or non-positive `dt` does nothing.
     pub fn step(&mut self, dt: f32) -> StepStats {
+        on_pool(|| self.step_here(dt))
+    }
+
+    fn step_here(&mut self, dt: f32) -> StepStats {
         if !(dt.is_finite() && dt > 0.0) {
             return self.last;
         }
@@ -695,6 +703,19 @@ impl FluidWorld {
         }
         stats.non_finite = non_finite;
         stats.removed = removed;
+    }
+}
+
+/// Runs `f` on a worker of rayon's pool. A step is a few dozen parallel passes; called from a
+/// thread outside the pool (a program's main thread, a Bevy task), each of them would be handed
+/// to the pool and waited for through the kernel (two futex calls and a context switch per
+/// pass, a fifth of a 2,000-particle substep on 2 cores); from a worker they split by work
+/// stealing.
+fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    if rayon::current_thread_index().is_some() {
+        f()
+    } else {
+        rayon::scope(|_| f())
     }
 }
 
