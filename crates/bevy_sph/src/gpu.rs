@@ -39,6 +39,10 @@
 //! brings the particles back from the device first (a synchronous read-back) and the world is
 //! uploaded again at the next step: use it to add or edit fluid, not every frame.
 //!
+//! The renderers do not use the read-back: they draw the current step straight from the GPU
+//! world's buffers ([`GpuWorld::position_buffer`], [`GpuWorld::velocity_buffer`]), filled into
+//! their instance buffer on the device (`crate::render`, feature `render`).
+//!
 //! # Faults
 //!
 //! No device, a device lost during a step, a scene over the device's limits, an effect or

@@ -14,8 +14,33 @@
 //! Both modes run as one system in Bevy's `Core3d` schedule, after the opaque pass and before
 //! the transparent pass, so the cup and the teapot occlude the water and transparent objects
 //! drawn later sort against the depth the water writes. Once the particle count has settled, a
-//! frame allocates no buffer and only uploads the instance data.
+//! frame allocates no buffer.
+//!
+//! # Where the particles come from
+//!
+//! Both modes draw from one instance buffer (position, radius and colour per particle,
+//! [`ParticleInstance`]), filled once per frame from one of two sources ([`ParticleSource`], a
+//! render-world resource that says which one this frame used):
+//! - **CPU backend**: built on the CPU in `PostUpdate` from [`FluidParticles::positions`] and
+//!   [`FluidParticles::velocities`] (and the densities and pressures of the CPU world), copied
+//!   into the render world ([`ParticleInstances`]) and uploaded;
+//! - **GPU backend** (while [`FluidParticles::gpu_world`] runs): filled on the device from the
+//!   simulation's own buffers, [`GpuWorld::position_buffer`](sph_gpu::GpuWorld::position_buffer)
+//!   and [`GpuWorld::velocity_buffer`](sph_gpu::GpuWorld::velocity_buffer), by one compute
+//!   dispatch (`particles_fill.wgsl`) submitted in the extract schedule; the buffers' handles
+//!   and the GPU world's particle count are all that is extracted, nothing is read back
+//!   ([`ParticleInstances`] stays empty). The picture shows the particles at the end of the
+//!   last fixed step, where gameplay's [`FluidParticles::positions`] (an asynchronous
+//!   read-back) lag one fixed step behind. Colouring by speed is computed on the device;
+//!   the density and pressure colours are those of a fluid at rest (ρ = ρ0, p = 0), as the
+//!   read-back carries neither.
+//!
+//! When the GPU world stops (a fault, an unsupported effect, the switch set back to `cpu`),
+//! the next frame is built on the CPU again from the particles the CPU world took over. The
+//! first frame of a GPU world drawn before the fill's compute pipeline has compiled draws no
+//! fluid.
 
+mod gpu_source;
 mod surface;
 
 use crate::fluid::FluidParticles;
@@ -29,6 +54,7 @@ use bevy::render::{
     sync_component::SyncComponent,
 };
 use bytemuck::{Pod, Zeroable};
+use gpu_source::{FillRequest, GpuFill};
 
 /// What the particle colour shows.
 #[derive(Reflect, Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -245,12 +271,58 @@ pub struct ParticleInstance {
 #[derive(Resource, Default)]
 pub struct ParticleInstances(pub Vec<ParticleInstance>);
 
-/// The instances copied into the render world, and the particles' drawn radius scale.
+/// The instances copied into the render world (CPU backend), and the particles' drawn
+/// radius scale.
 #[derive(Resource, Default)]
 struct ExtractedParticles {
     instances: Vec<ParticleInstance>,
     particle_radius: f32,
     particle_radius_scale: f32,
+}
+
+/// Where this frame's per-particle data came from (a render-world resource, set in the
+/// extract schedule): what the renderers of both modes draw.
+#[derive(Resource, Debug, Clone, Default, PartialEq)]
+pub enum ParticleSource {
+    /// Nothing to draw: no fluid, the fluid hidden, no active fluid camera, or the GPU fill
+    /// not compiled yet.
+    #[default]
+    None,
+    /// Built on the CPU from [`FluidParticles`] and uploaded (the CPU backend).
+    Cpu {
+        /// Particles drawn.
+        count: usize,
+    },
+    /// Filled on the device from the GPU world's own buffers (the GPU backend).
+    Gpu {
+        /// The simulation's position buffer ([`sph_gpu::GpuWorld::position_buffer`]: a
+        /// handle to the same device memory, not a copy).
+        positions: wgpu::Buffer,
+        /// The simulation's velocity buffer ([`sph_gpu::GpuWorld::velocity_buffer`]).
+        velocities: wgpu::Buffer,
+        /// Particles drawn: the GPU world's count ([`sph_gpu::GpuWorld::len`]).
+        count: usize,
+        /// The simulation step the buffers held ([`sph_gpu::GpuWorld::step_count`]).
+        step: u64,
+    },
+}
+
+impl ParticleSource {
+    /// Particles drawn from this source.
+    pub fn count(&self) -> usize {
+        match self {
+            Self::None => 0,
+            Self::Cpu { count } | Self::Gpu { count, .. } => *count,
+        }
+    }
+}
+
+/// What the last frame drew (a render-world resource): the instances of the fluid's last
+/// draw call, 0 if no view drew the fluid.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DrawnParticles {
+    /// Instances of the last draw of the particles (either mode).
+    pub instances: u32,
 }
 
 /// The GPU instance buffer, grown when needed and rewritten every frame.
@@ -261,6 +333,27 @@ struct ParticleBuffer {
     len: usize,
 }
 
+impl ParticleBuffer {
+    /// The buffer, grown to hold at least `n` instances (a power of two, at least 1024).
+    fn reserve(&mut self, device: &RenderDevice, n: usize) -> &Buffer {
+        if self.capacity < n || self.buffer.is_none() {
+            let capacity = n.next_power_of_two().max(1024);
+            self.buffer = Some(device.create_buffer(&BufferDescriptor {
+                label: Some("bevy_sph particle instances"),
+                size: (capacity * size_of::<ParticleInstance>()) as u64,
+                // the vertex input of every draw; written by the CPU path or by the GPU fill
+                usage: BufferUsages::VERTEX
+                    | BufferUsages::COPY_DST
+                    | BufferUsages::STORAGE
+                    | BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }));
+            self.capacity = capacity;
+        }
+        self.buffer.as_ref().expect("allocated above")
+    }
+}
+
 impl Plugin for SphRenderPlugin {
     fn build(&self, app: &mut App) {
         // the uniform struct the water shaders import (`bevy_sph::fluid_uniform`)
@@ -269,6 +362,7 @@ impl Plugin for SphRenderPlugin {
         embedded_asset!(app, "surface_splat.wgsl");
         embedded_asset!(app, "surface_smooth.wgsl");
         embedded_asset!(app, "surface_composite.wgsl");
+        embedded_asset!(app, "particles_fill.wgsl");
         app.register_type::<SphRenderSettings>()
             .register_type::<FluidRender>()
             .init_resource::<SphRenderSettings>()
@@ -281,6 +375,10 @@ impl Plugin for SphRenderPlugin {
         render_app
             .init_resource::<ExtractedParticles>()
             .init_resource::<ParticleBuffer>()
+            .init_resource::<ParticleSource>()
+            .init_resource::<DrawnParticles>()
+            .init_resource::<gpu_source::FillState>()
+            .add_systems(bevy::render::RenderStartup, gpu_source::init_fill_pipeline)
             .add_systems(ExtractSchedule, extract_particles)
             .add_systems(
                 bevy::render::Render,
@@ -304,8 +402,24 @@ fn ramp(t: f32) -> [f32; 4] {
     [c.x, c.y, c.z, 1.0]
 }
 
-/// Rebuilds the instance list from the fluid (capacity is kept between frames). Nothing is
-/// built while no camera draws the fluid.
+/// Whether the fluid is drawn this frame, and whether some camera shows the particles'
+/// colours: `None` if hidden or no fluid camera is active, else `Some(colour)`.
+fn drawn<'a>(
+    settings: &SphRenderSettings,
+    cameras: impl Iterator<Item = (&'a FluidRender, &'a Camera)>,
+) -> Option<bool> {
+    if !settings.visible {
+        return None;
+    }
+    cameras
+        .filter(|(_, c)| c.is_active)
+        .map(|(f, _)| f.mode == FluidRenderMode::Particles)
+        .reduce(|a, b| a || b)
+}
+
+/// Rebuilds the instance list from the fluid on the CPU backend (capacity is kept between
+/// frames). Nothing is built while no camera draws the fluid, nor while the fluid runs on
+/// the GPU (the render world fills the instances from the GPU world's buffers).
 fn fill_instances(
     fluid: Option<Res<FluidParticles>>,
     settings: Res<SphRenderSettings>,
@@ -317,21 +431,16 @@ fn fill_instances(
     let Some(fluid) = fluid else {
         return;
     };
-    if !settings.visible || !cameras.iter().any(|(_, c)| c.is_active) {
+    let Some(colour) = drawn(&settings, cameras.iter()) else {
+        return;
+    };
+    if fluid.gpu_world().is_some() {
         return;
     }
-    let colour = cameras
-        .iter()
-        .any(|(f, c)| c.is_active && f.mode == FluidRenderMode::Particles);
     let world = fluid.world();
     let radius = world.settings().particle_radius;
-    // on either backend (on the GPU the last read-back); densities and pressures on the CPU
     let (pos, vel) = (fluid.positions(), fluid.velocities());
-    let (rho, p) = if fluid.gpu_world().is_none() {
-        (world.densities(), world.pressures())
-    } else {
-        (&[][..], &[][..])
-    };
+    let (rho, p) = (world.densities(), world.pressures());
     out.extend(pos.iter().enumerate().map(|(i, x)| {
         let color = if colour {
             let t = match settings.color_mode {
@@ -356,44 +465,94 @@ fn fill_instances(
     }));
 }
 
+/// Copies the CPU backend's instances into the render world, or, on the GPU backend, fills
+/// the instance buffer from the GPU world's buffers (submitted here, while the main world is
+/// stopped between two frames' fixed steps: see `gpu_source`).
+#[allow(clippy::too_many_arguments)]
 fn extract_particles(
     instances: Extract<Res<ParticleInstances>>,
     settings: Extract<Res<SphRenderSettings>>,
     fluid: Extract<Option<Res<FluidParticles>>>,
+    cameras: Extract<Query<(&FluidRender, &Camera)>>,
     mut out: ResMut<ExtractedParticles>,
+    mut source: ResMut<ParticleSource>,
+    mut buffer: ResMut<ParticleBuffer>,
+    mut drawn_last: ResMut<DrawnParticles>,
+    mut gpu_fill: GpuFill,
 ) {
+    *drawn_last = DrawnParticles::default();
     out.instances.clear();
-    out.instances.extend_from_slice(&instances.0);
     out.particle_radius_scale = settings.radius_scale;
     out.particle_radius = fluid
         .as_ref()
         .map_or(0.0, |f| f.world().settings().particle_radius);
+    let gpu = fluid.as_ref().and_then(|f| f.gpu_world());
+    let Some(gpu) = gpu else {
+        out.instances.extend_from_slice(&instances.0);
+        *source = match out.instances.len() {
+            0 => ParticleSource::None,
+            count => ParticleSource::Cpu { count },
+        };
+        return;
+    };
+    // the GPU backend: nothing was built on the CPU
+    let count = gpu.len();
+    let colour = drawn(&settings, cameras.iter());
+    let filled = match colour {
+        Some(colour) if count > 0 => {
+            let (color_mode, constant_t) = match (colour, settings.color_mode) {
+                (false, _) => (0, 0.0),
+                (true, ParticleColorMode::Speed) => (1, 0.0),
+                // as the CPU path colours a fluid at rest: ρ/ρ0 = 1, p = 0
+                (true, ParticleColorMode::Density) => (2, 0.5),
+                (true, ParticleColorMode::Pressure) => (2, 0.0),
+            };
+            gpu_fill.fill(
+                &mut buffer,
+                gpu.position_buffer(),
+                gpu.velocity_buffer(),
+                FillRequest {
+                    count: count as u32,
+                    color_mode,
+                    radius: gpu.settings().particle_radius,
+                    speed_range: settings.speed_range,
+                    constant_t,
+                },
+            )
+        }
+        _ => false,
+    };
+    *source = if filled {
+        ParticleSource::Gpu {
+            positions: gpu.position_buffer().clone(),
+            velocities: gpu.velocity_buffer().clone(),
+            count,
+            step: gpu.step_count(),
+        }
+    } else {
+        buffer.len = 0;
+        ParticleSource::None
+    };
 }
 
+/// Uploads the CPU backend's instances (the GPU backend's were filled in the extract).
 fn prepare_buffer(
     particles: Res<ExtractedParticles>,
+    source: Res<ParticleSource>,
     mut buffer: ResMut<ParticleBuffer>,
     device: Res<RenderDevice>,
     queue: Res<RenderQueue>,
 ) {
+    if matches!(*source, ParticleSource::Gpu { .. }) {
+        return;
+    }
     let n = particles.instances.len();
     buffer.len = n;
     if n == 0 {
         return;
     }
-    if buffer.buffer.is_none() || buffer.capacity < n {
-        let capacity = n.next_power_of_two().max(1024);
-        buffer.buffer = Some(device.create_buffer(&BufferDescriptor {
-            label: Some("bevy_sph particle instances"),
-            size: (capacity * size_of::<ParticleInstance>()) as u64,
-            usage: BufferUsages::VERTEX | BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        }));
-        buffer.capacity = capacity;
-    }
-    if let Some(b) = &buffer.buffer {
-        queue.write_buffer(b, 0, bytemuck::cast_slice(&particles.instances));
-    }
+    let b = buffer.reserve(&device, n);
+    queue.write_buffer(b, 0, bytemuck::cast_slice(&particles.instances));
 }
 
 #[cfg(test)]

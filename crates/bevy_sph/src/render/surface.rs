@@ -14,7 +14,7 @@
 //!    written into the main colour target with the water's depth.
 
 use super::{
-    ExtractedParticles, FluidRender, FluidRenderMode, FluidSurface, ParticleBuffer,
+    DrawnParticles, ExtractedParticles, FluidRender, FluidRenderMode, FluidSurface, ParticleBuffer,
     ParticleInstance,
 };
 use bevy::asset::load_embedded_asset;
@@ -740,6 +740,7 @@ fn draw_fluid(
     particles: Res<ParticleBuffer>,
     images: Res<RenderAssets<GpuImage>>,
     fallback: Res<FallbackImage>,
+    mut drawn: ResMut<DrawnParticles>,
     mut ctx: RenderContext,
 ) {
     let (camera, target, depth, view_offset, fluid, ids, fluid_offset, textures, env) =
@@ -781,6 +782,7 @@ fn draw_fluid(
         pass.set_bind_group(0, &bind_group, &offsets);
         pass.set_vertex_buffer(0, instances.slice(..));
         pass.draw(0..4, 0..count);
+        drawn.instances = count;
         return;
     }
 
@@ -889,6 +891,7 @@ fn draw_fluid(
         pass.set_bind_group(0, &splat_group, &offsets);
         pass.set_vertex_buffer(0, instances.slice(..));
         pass.draw(0..4, 0..count);
+        drawn.instances = count;
     }
     // 3. closing, then smoothing: 0 → 1 (horizontal), 1 → 0 (vertical)
     let closing = [(0, close_x), (1, close_y)];
