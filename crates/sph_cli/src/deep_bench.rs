@@ -27,6 +27,10 @@ pub const DT_REF: f32 = 0.0025;
 /// (Froude similarity keeps ν / (L √(gL)) fixed).
 pub const NU_REF: f32 = 1.0e-3;
 
+/// The boundary factor of the conjugate gradient and projected Jacobi solves for this process
+/// (`--mirror F`; unset: [`sph::solver::DEFAULT_BOUNDARY_MIRROR`]).
+pub static WALL_FACTOR: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
+
 /// A solver as the bench runs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
@@ -293,6 +297,9 @@ pub fn build_with(
     world.add_particles(fluid.into_iter().map(|p| (p, Vec3::ZERO)));
     if let (Method::Dfsph(m), Some(d)) = (method, world.dfsph_mut()) {
         d.method = m;
+        if let Some(&f) = WALL_FACTOR.get() {
+            d.boundary_mirror = f;
+        }
     }
     Ok(world)
 }
@@ -444,6 +451,12 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
                 .map_err(|_| format!("--{k}: `{v}` is not a number"))
         })
     };
+    if let Some(f) = get("mirror") {
+        let f: f32 = f
+            .parse()
+            .map_err(|_| format!("--mirror: `{f}` is not a number"))?;
+        let _ = WALL_FACTOR.set(f);
+    }
     if let Some(scene) = get("trace").or_else(|| get("run")) {
         let scene = parse_scene(&scene)?;
         let method = parse_method(&get("method").unwrap_or_else(|| "cg".into()))?;
@@ -749,6 +762,9 @@ pub fn hydrostatic_probe(method: DfsphMethod, tolerance_pct: f32) -> Result<Hydr
         .dfsph_mut()
         .ok_or("the hydrostatic probe needs DFSPH")?
         .method = method;
+    if let (Some(&f), Some(d)) = (WALL_FACTOR.get(), world.dfsph_mut()) {
+        d.boundary_mirror = f;
+    }
     let n0 = world.len();
     let mut res = HydroResult::default();
     for s in 0..1200 {

@@ -22,11 +22,16 @@
 //!   iterations that grows with the depth in particles, where Jacobi needs its square. Its
 //!   walls push with the symmetric mirrored term ([`BOUNDARY_MIRROR`]), its divergence solve
 //!   leaves out particles below rest density, and its density solve also bounds the largest
-//!   predicted compression ([`PEAK_TOLERANCE`]). It is not the default: a settled tank under
-//!   it does not come to rest (a circulation of 0.1–0.25 m/s down the tank's vertical edges,
-//!   the pressure of a particle alternating from one step to the next), so
-//!   `tests/tests/hydrostatic.rs` fails its at-rest bound and its one-step pressure read-out;
-//!   its pressure averaged over 100 steps is hydrostatic within 6 % (`docs/deep_water.md`).
+//!   predicted compression ([`PEAK_TOLERANCE`]). It stops on the complementarity residual
+//!   (compression, plus predicted expansion where a particle carries pressure): stopped on the compression alone, it left pressure on 130–300
+//!   particles it predicted to expand by more than 0.05 % (Jacobi: 8–16), and a settled tank
+//!   kept bouncing and circulating at 0.1–0.25 m/s. With the mirrored wall term the operator
+//!   it inverts is not the Jacobian of the densities it predicts at the walls (the predicted
+//!   density of a wall-adjacent particle is off by 0.06–0.18 % rms against 0.003 % with the
+//!   single term), and the tank does not come to rest either; with `boundary_mirror = 1` it
+//!   does (0.08 m/s at the last step), and its pressure averaged over 100 steps is
+//!   hydrostatic within 5 %; its one-step read-out is 8–29 % high, outside
+//!   `tests/tests/hydrostatic.rs`'s bounds, so it is not the default (`docs/deep_water.md`).
 //!
 //! κ is a pressure per density (a = −Jᵀκ does not contain the step), so reusing it after a
 //! change of step needs no (dt_old/dt_new)² rescaling.
@@ -69,7 +74,9 @@ const ACTIVE_BELOW: f32 = 0.01;
 /// particle next to a wall of one boundary layer is decompressed by being pushed into the wall
 /// (its fluid neighbours outweigh the layer in ∇ρ_i): under the impact of a 20-layer column
 /// the solve drives the bottom layer into the floor at several m/s and particles get through
-/// (`docs/deep_water.md`).
+/// (`docs/deep_water.md`). The factor also doubles the wall's share of the predicted density
+/// rate, which the real density does not have: at rest the mirrored solve does not settle
+/// (measured on the hydrostatic tank), so water meant to rest should use 1.
 pub const BOUNDARY_MIRROR: f32 = 2.0;
 
 /// The boundary factor a new solver starts with.
@@ -353,12 +360,27 @@ impl SolveInput<'_> {
     }
 }
 
-/// Mean and largest compression of `error`.
-fn compression(error: &[f32]) -> (f32, f32) {
+/// Residual of particle i's linear complementarity conditions (κ ≥ 0, e ≤ 0, κ e = 0) in
+/// compression units: its compression, or, where it carries pressure (κ ≠ 0), its predicted
+/// expansion too. A solve that stops on the compression alone may leave pressure on particles
+/// it predicts to expand; no later solve takes that expansion back (κ ≥ 0 cannot pull), and a
+/// settled tank then never comes to rest (`docs/deep_water.md`, section 3).
+#[inline]
+fn complementarity(e: f32, kappa: f32) -> f64 {
+    if kappa != 0.0 {
+        e.abs() as f64
+    } else {
+        e.max(0.0) as f64
+    }
+}
+
+/// Mean complementarity residual ([`complementarity`]) and largest compression of `error`.
+fn compression(error: &[f32], kappa: &[f32]) -> (f32, f32) {
     let (sum, peak) = error
         .par_iter()
+        .zip(kappa.par_iter())
         .with_min_len(MIN_LEN)
-        .map(|e| (e.max(0.0) as f64, *e))
+        .map(|(e, k)| (complementarity(*e, *k), *e))
         .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
     ((sum / error.len().max(1) as f64) as f32, peak)
 }
@@ -419,7 +441,7 @@ fn solve_projected_jacobi(
             } else {
                 0.0
             };
-            e.max(0.0) as f64
+            complementarity(e, k[i])
         });
         let error = (sum / n) as f32;
         if (error <= input.tolerance && iterations >= input.min_iter)
@@ -456,7 +478,7 @@ fn solve_cg(
         active,
     } = work;
     input.predict_all(error, velocity);
-    let (mut mean, mut peak) = compression(error);
+    let (mut mean, mut peak) = compression(error, kappa);
     // the active set: particles under pressure or compressed
     active
         .par_iter_mut()
@@ -524,7 +546,7 @@ fn solve_cg(
                     if input.eligible(i) {
                         *e -= dt2 * a * product[i];
                     }
-                    let compression = e.max(0.0) as f64;
+                    let compression = complementarity(*e, *k);
                     if active[i] {
                         let r = *e * inv_dt2;
                         *z = input.factor[i] * r;
@@ -590,7 +612,7 @@ fn solve_cg(
                     *e -= dt2 * q;
                 }
             }
-            (mean, peak) = compression(error);
+            (mean, peak) = compression(error, kappa);
         }
         restarts += 1;
         outside = 0.0;
