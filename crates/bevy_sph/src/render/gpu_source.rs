@@ -60,9 +60,9 @@ pub(super) struct FillPipeline {
     pipeline: CachedComputePipelineId,
 }
 
-/// The buffers a bind group was made for: the simulation's two, the instance buffer and the
-/// uniform.
-type BindKey = (wgpu::Buffer, wgpu::Buffer, BufferId, BufferId);
+/// What a bind group was made for: the simulation's two buffers, the instance buffer, the
+/// uniform, and the particles bound.
+type BindKey = (wgpu::Buffer, wgpu::Buffer, BufferId, BufferId, u32);
 
 /// The fill's uniform, and its bind group kept while the buffers stay the same.
 #[derive(Resource, Default)]
@@ -151,6 +151,7 @@ impl GpuFill<'_> {
             velocities.clone(),
             instances.id(),
             uniform,
+            count,
         );
         if self
             .state
@@ -164,10 +165,12 @@ impl GpuFill<'_> {
             let group = self.device.create_bind_group(
                 "bevy_sph particles fill",
                 &self.cache.get_bind_group_layout(&pipeline.layout),
+                // the live particles only: the bindings stay within the device's limit as long
+                // as the instances do (`gpu_fill_fits`), whatever the buffers' capacities
                 &BindGroupEntries::sequential((
-                    positions.as_entire_buffer_binding(),
-                    velocities.as_entire_buffer_binding(),
-                    instances.as_entire_buffer_binding(),
+                    sized(positions, 16 * u64::from(count)),
+                    sized(velocities, 16 * u64::from(count)),
+                    sized(&instances, 32 * u64::from(count)),
                     params,
                 )),
             );
@@ -196,6 +199,15 @@ impl GpuFill<'_> {
         self.queue.submit([encoder.finish()]);
         buffer.len = count as usize;
         true
+    }
+}
+
+/// The first `bytes` of `buffer` as a binding (all of it if `bytes` is 0).
+fn sized(buffer: &wgpu::Buffer, bytes: u64) -> wgpu::BufferBinding<'_> {
+    wgpu::BufferBinding {
+        buffer,
+        offset: 0,
+        size: std::num::NonZero::new(bytes),
     }
 }
 

@@ -38,7 +38,9 @@
 //! When the GPU world stops (a fault, an unsupported effect, the switch set back to `cpu`),
 //! the next frame is built on the CPU again from the particles the CPU world took over. The
 //! first frame of a GPU world drawn before the fill's compute pipeline has compiled draws no
-//! fluid.
+//! fluid. A GPU world with more particles than one storage binding of the device holds as
+//! instances (32 bytes each: 4 Mi particles in WebGPU's default 128 MiB) is drawn from the
+//! read-back instead, as before (logged once).
 
 mod gpu_source;
 mod surface;
@@ -267,9 +269,29 @@ pub struct ParticleInstance {
     pub color: [f32; 4],
 }
 
-/// The instances of this frame (main world), rebuilt from the fluid in `PostUpdate`.
+/// The instances of this frame (main world), rebuilt from the fluid in `PostUpdate` (empty
+/// while the render world fills them from the GPU world's buffers).
 #[derive(Resource, Default)]
 pub struct ParticleInstances(pub Vec<ParticleInstance>);
+
+/// This frame's choice (main world, made in `PostUpdate` with the instances): true if the
+/// render world fills the instances from the GPU world's buffers, false if they were built on
+/// the CPU. `warned` keeps the too-large warning to once per GPU world size.
+#[derive(Resource, Default)]
+struct GpuSourceChoice {
+    gpu: bool,
+    warned: Option<usize>,
+}
+
+/// True if `count` instances fit one storage binding and one buffer of a device with
+/// `limits`, as the GPU fill binds them (32 bytes each; the simulation's own bindings are 16).
+fn gpu_fill_fits(count: usize, limits: &wgpu::Limits) -> bool {
+    let bytes = count as u64 * size_of::<ParticleInstance>() as u64;
+    bytes
+        <= limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+}
 
 /// The instances copied into the render world (CPU backend), and the particles' drawn
 /// radius scale.
@@ -334,10 +356,16 @@ struct ParticleBuffer {
 }
 
 impl ParticleBuffer {
-    /// The buffer, grown to hold at least `n` instances (a power of two, at least 1024).
+    /// The buffer, grown to hold at least `n` instances (a power of two, at least 1024, or
+    /// `n` where that is more than the device's largest buffer).
     fn reserve(&mut self, device: &RenderDevice, n: usize) -> &Buffer {
         if self.capacity < n || self.buffer.is_none() {
-            let capacity = n.next_power_of_two().max(1024);
+            let largest = device.limits().max_buffer_size / size_of::<ParticleInstance>() as u64;
+            let capacity = n
+                .next_power_of_two()
+                .max(1024)
+                .min(usize::try_from(largest).unwrap_or(usize::MAX))
+                .max(n);
             self.buffer = Some(device.create_buffer(&BufferDescriptor {
                 label: Some("bevy_sph particle instances"),
                 size: (capacity * size_of::<ParticleInstance>()) as u64,
@@ -367,6 +395,7 @@ impl Plugin for SphRenderPlugin {
             .register_type::<FluidRender>()
             .init_resource::<SphRenderSettings>()
             .init_resource::<ParticleInstances>()
+            .init_resource::<GpuSourceChoice>()
             .add_plugins(ExtractComponentPlugin::<FluidRender>::default())
             .add_systems(PostUpdate, fill_instances);
         let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
@@ -419,28 +448,49 @@ fn drawn<'a>(
 
 /// Rebuilds the instance list from the fluid on the CPU backend (capacity is kept between
 /// frames). Nothing is built while no camera draws the fluid, nor while the fluid runs on
-/// the GPU (the render world fills the instances from the GPU world's buffers).
+/// the GPU (the render world fills the instances from the GPU world's buffers), unless the
+/// GPU world has more particles than one storage binding of the device holds as instances:
+/// then they are built from the read-back, as on the CPU (logged once).
 fn fill_instances(
     fluid: Option<Res<FluidParticles>>,
     settings: Res<SphRenderSettings>,
     cameras: Query<(&FluidRender, &Camera)>,
+    device: Option<Res<RenderDevice>>,
     mut instances: ResMut<ParticleInstances>,
+    mut choice: ResMut<GpuSourceChoice>,
 ) {
     let out = &mut instances.0;
     out.clear();
+    choice.gpu = false;
     let Some(fluid) = fluid else {
         return;
     };
     let Some(colour) = drawn(&settings, cameras.iter()) else {
         return;
     };
-    if fluid.gpu_world().is_some() {
-        return;
+    if let Some(gpu) = fluid.gpu_world() {
+        let n = gpu.len();
+        if device.is_none_or(|d| gpu_fill_fits(n, &d.limits())) {
+            choice.gpu = true;
+            return;
+        }
+        if choice.warned != Some(n) {
+            warn!(
+                "bevy_sph: {n} GPU particles are more instances than one storage binding of \
+                 the device holds: drawn from the read-back (one fixed step old)"
+            );
+            choice.warned = Some(n);
+        }
     }
     let world = fluid.world();
     let radius = world.settings().particle_radius;
+    // on the GPU (too many particles for the fill) the last read-back, without densities
     let (pos, vel) = (fluid.positions(), fluid.velocities());
-    let (rho, p) = (world.densities(), world.pressures());
+    let (rho, p) = if fluid.gpu_world().is_none() {
+        (world.densities(), world.pressures())
+    } else {
+        (&[][..], &[][..])
+    };
     out.extend(pos.iter().enumerate().map(|(i, x)| {
         let color = if colour {
             let t = match settings.color_mode {
@@ -471,6 +521,7 @@ fn fill_instances(
 #[allow(clippy::too_many_arguments)]
 fn extract_particles(
     instances: Extract<Res<ParticleInstances>>,
+    choice: Extract<Res<GpuSourceChoice>>,
     settings: Extract<Res<SphRenderSettings>>,
     fluid: Extract<Option<Res<FluidParticles>>>,
     cameras: Extract<Query<(&FluidRender, &Camera)>>,
@@ -486,7 +537,10 @@ fn extract_particles(
     out.particle_radius = fluid
         .as_ref()
         .map_or(0.0, |f| f.world().settings().particle_radius);
-    let gpu = fluid.as_ref().and_then(|f| f.gpu_world());
+    let gpu = fluid
+        .as_ref()
+        .and_then(|f| f.gpu_world())
+        .filter(|_| choice.gpu);
     let Some(gpu) = gpu else {
         out.instances.extend_from_slice(&instances.0);
         *source = match out.instances.len() {
@@ -558,6 +612,23 @@ fn prepare_buffer(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_gpu_fill_takes_as_many_particles_as_one_binding_holds_as_instances() {
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: 128 << 20,
+            max_buffer_size: 256 << 20,
+            ..wgpu::Limits::default()
+        };
+        // 32 bytes per instance: 4 Mi particles in 128 MiB
+        assert!(gpu_fill_fits(4 << 20, &limits));
+        assert!(!gpu_fill_fits((4 << 20) + 1, &limits));
+        let small_buffers = wgpu::Limits {
+            max_buffer_size: 64 << 20,
+            ..limits
+        };
+        assert!(!gpu_fill_fits((2 << 20) + 1, &small_buffers));
+    }
 
     #[test]
     fn render_mode_parses_and_toggles() {
