@@ -155,8 +155,17 @@ impl Readback {
 }
 
 /// `vec4<f32>` entries as `Vec3`s (w dropped).
+/// `bytes` read back from the device as values of `T`, copied: a `Vec<u8>` promises no
+/// alignment (an empty one is not even 4-aligned), so it is never cast in place.
+fn pod_vec<T: bytemuck::Pod>(bytes: &[u8]) -> Vec<T> {
+    bytes
+        .chunks_exact(std::mem::size_of::<T>())
+        .map(bytemuck::pod_read_unaligned)
+        .collect()
+}
+
 fn vec3s(bytes: &[u8]) -> Vec<Vec3> {
-    bytemuck::cast_slice::<u8, [f32; 4]>(bytes)
+    pod_vec::<[f32; 4]>(bytes)
         .iter()
         .map(|p| Vec3::new(p[0], p[1], p[2]))
         .collect()
@@ -1041,7 +1050,7 @@ impl GpuWorld {
         self.syncs += 1;
         let bytes = self.map_read(&self.buffers.control_staging, 4 * slot::COUNT as u64)?;
         let mut out = [0u32; slot::COUNT];
-        out.copy_from_slice(bytemuck::cast_slice(&bytes));
+        out.copy_from_slice(&pod_vec::<u32>(&bytes));
         Ok(out)
     }
 
@@ -1140,7 +1149,7 @@ impl GpuWorld {
         Ok(Ok(pending.readback.take(|raw| GpuSnapshot {
             positions: vec3s(&raw[..16 * n]),
             velocities: vec3s(&raw[16 * n..32 * n]),
-            ids: bytemuck::cast_slice::<u8, u32>(&raw[32 * n..36 * n]).to_vec(),
+            ids: pod_vec::<u32>(&raw[32 * n..36 * n]),
             step,
         })))
     }
@@ -1206,10 +1215,7 @@ impl GpuWorld {
     /// Normalised densities ρ/ρ0 of the last step, read back from the device.
     pub fn densities(&self) -> Result<Vec<f32>, GpuError> {
         let raw = self.read(&self.buffers.fields, 16 * self.n as u64)?;
-        Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&raw)
-            .iter()
-            .map(|f| f[0])
-            .collect())
+        Ok(pod_vec::<[f32; 4]>(&raw).iter().map(|f| f[0]).collect())
     }
 
     /// Replaces the fluid of `world` with this world's particles (positions, velocities,
@@ -1227,8 +1233,8 @@ impl GpuWorld {
         for (x, v) in x.into_iter().zip(v) {
             p.push(x, v);
         }
-        let kappa = bytemuck::cast_slice::<u8, [f32; 2]>(&kappa);
-        for (k, id) in bytemuck::cast_slice::<u8, u32>(&ids).iter().enumerate() {
+        let kappa = pod_vec::<[f32; 2]>(&kappa);
+        for (k, id) in pod_vec::<u32>(&ids).iter().enumerate() {
             p.id[k] = *id;
         }
         // the GPU's warm start becomes the CPU DFSPH's carried κ
@@ -1237,7 +1243,7 @@ impl GpuWorld {
             .enumerate()
         {
             p.carry(name);
-            for (dst, src) in p.carried_mut().expect_mut(name).iter_mut().zip(kappa) {
+            for (dst, src) in p.carried_mut().expect_mut(name).iter_mut().zip(&kappa) {
                 *dst = src[slot];
             }
         }
@@ -1251,10 +1257,7 @@ impl GpuWorld {
         let fields = self.read(&self.buffers.fields, 16 * n)?;
         let kappa = self.read(&self.buffers.kappa, 8 * n)?;
         let ids = self.read(&self.buffers.ids, 4 * n)?;
-        let densities: Vec<f32> = bytemuck::cast_slice::<u8, [f32; 4]>(&fields)
-            .iter()
-            .map(|f| f[0])
-            .collect();
+        let densities: Vec<f32> = pod_vec::<[f32; 4]>(&fields).iter().map(|f| f[0]).collect();
         let with_divergence = matches!(
             self.solver,
             GpuSolver::Dfsph {
@@ -1263,7 +1266,7 @@ impl GpuWorld {
             }
         );
         let rho0 = self.settings.rest_density;
-        let pressures = bytemuck::cast_slice::<u8, [f32; 2]>(&kappa)
+        let pressures = pod_vec::<[f32; 2]>(&kappa)
             .iter()
             .zip(&densities)
             .map(|(k, rho)| {
@@ -1276,7 +1279,7 @@ impl GpuWorld {
             velocities: self.velocities()?,
             densities,
             pressures,
-            ids: bytemuck::cast_slice::<u8, u32>(&ids).to_vec(),
+            ids: pod_vec::<u32>(&ids),
         })
     }
 }

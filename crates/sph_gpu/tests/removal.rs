@@ -57,6 +57,49 @@ fn non_finite_and_out_of_domain_particles_are_removed_and_counted_like_the_cpu()
     assert_eq!(gpu.len(), n0 - 3);
 }
 
+/// A scene that starts empty (the app's teapot pours from an emitter) hands its particles back
+/// to the CPU before and after the first ones are emitted: the empty read-back is not cast in
+/// place (an empty `Vec<u8>` is not 4-aligned).
+#[test]
+fn an_empty_world_and_its_first_emitted_particles_hand_back_to_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    let settings = SimulationSettings {
+        particle_radius: 0.02,
+        solver: dfsph(0.05, 0.1),
+        max_particles: 100,
+        ..Default::default()
+    };
+    let mut cpu = FluidWorld::new(settings).expect("settings");
+    cpu.add_emitter(NozzleEmitter {
+        position: Vec3::new(0.0, 0.5, 0.0),
+        direction: Vec3::NEG_Y,
+        radius: 0.1,
+        speed: 2.0,
+        rate: None,
+        enabled: true,
+    });
+    let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
+    assert_eq!(gpu.len(), 0);
+    gpu.write_to(&mut cpu).expect("empty hand-back");
+    assert!(cpu.is_empty());
+    assert!(
+        gpu.read_state()
+            .expect("empty read-back")
+            .positions
+            .is_empty()
+    );
+    let mut steps = 0;
+    while gpu.len() == 0 && steps < 50 {
+        gpu.step(0.002).expect("GPU step");
+        steps += 1;
+    }
+    let n = gpu.len();
+    assert!(n > 0, "the emitter emitted within {steps} steps");
+    gpu.write_to(&mut cpu).expect("hand-back");
+    assert_eq!(cpu.len(), n);
+    assert!(cpu.positions().iter().all(|p| p.y > 0.3 && p.is_finite()));
+}
+
 #[test]
 fn emitter_budget_and_kill_volume_counts_follow_the_cpu() {
     let Some(ctx) = gpu() else { return };
