@@ -89,7 +89,7 @@ fn an_empty_world_and_its_first_emitted_particles_hand_back_to_the_cpu() {
             .is_empty()
     );
     let mut steps = 0;
-    while gpu.len() == 0 && steps < 50 {
+    while gpu.is_empty() && steps < 50 {
         gpu.step(0.002).expect("GPU step");
         steps += 1;
     }
