@@ -17,6 +17,8 @@ use sph::scene::Scene;
 use sph::settings::{SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel};
 use sph::stats::{FrameStats, SOFT_MACH, StepStats};
 use sph::world::{FluidWorld, MAX_FIXED_SPLIT, StepLimits, VISCOUS_NUMBER};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
 use std::time::Instant;
 
 /// Iterations encoded between two convergence checks once the first check (after as many
@@ -209,7 +211,15 @@ pub struct GpuWorld {
     /// The world's boundary handles and the matching ones of `boundaries`.
     boundary_ids: Vec<(BoundaryId, BoundaryId)>,
     kernel: KernelChoice,
+    /// Outcome of the last blocking buffer mapping ([`MAP_PENDING`], [`MAP_OK`],
+    /// [`MAP_FAILED`]), set by the mapping's callback: shared once, so a mapping allocates
+    /// nothing of this crate's.
+    mapped: Arc<AtomicU8>,
 }
+
+const MAP_PENDING: u8 = 0;
+const MAP_OK: u8 = 1;
+const MAP_FAILED: u8 = 2;
 
 /// The kernel the boundary volumes are computed with (the core's types).
 #[derive(Debug, Clone, Copy)]
@@ -476,6 +486,7 @@ impl GpuWorld {
             boundaries,
             boundary_ids,
             kernel,
+            mapped: Arc::new(AtomicU8::new(MAP_PENDING)),
         })
     }
 
@@ -1048,30 +1059,62 @@ impl GpuWorld {
         enc.copy_buffer_to_buffer(&b.control, 0, &b.control_staging, 0, 4 * slot::COUNT as u64);
         self.ctx.queue().submit([enc.finish()]);
         self.syncs += 1;
-        let bytes = self.map_read(&self.buffers.control_staging, 4 * slot::COUNT as u64)?;
         let mut out = [0u32; slot::COUNT];
-        out.copy_from_slice(&pod_vec::<u32>(&bytes));
+        self.map_with(
+            &self.buffers.control_staging,
+            4 * slot::COUNT as u64,
+            |raw| {
+                for (o, c) in out.iter_mut().zip(raw.chunks_exact(4)) {
+                    *o = bytemuck::pod_read_unaligned(c);
+                }
+            },
+        )?;
         Ok(out)
     }
 
-    /// Maps `buffer` (MAP_READ), copies `bytes` out and unmaps it.
-    fn map_read(&self, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+    /// Maps `buffer` (MAP_READ), hands its first `bytes` to `read` and unmaps it; waits for
+    /// the device. Allocates nothing of its own (the per-step convergence read-back).
+    fn map_with<R>(
+        &self,
+        buffer: &wgpu::Buffer,
+        bytes: u64,
+        read: impl FnOnce(&[u8]) -> R,
+    ) -> Result<R, GpuError> {
         let slice = buffer.slice(..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
+        self.mapped.store(MAP_PENDING, Ordering::Relaxed);
+        let status = Arc::clone(&self.mapped);
         slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
+            status.store(
+                if r.is_ok() { MAP_OK } else { MAP_FAILED },
+                Ordering::Release,
+            );
         });
         self.ctx
             .device()
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| GpuError::DeviceLost(e.to_string()))?
-            .map_err(|e| GpuError::DeviceLost(e.to_string()))?;
-        let out = slice.get_mapped_range().to_vec();
+        match self.mapped.load(Ordering::Acquire) {
+            MAP_OK => {}
+            MAP_FAILED => {
+                return Err(GpuError::DeviceLost(
+                    "mapping a read-back buffer failed".into(),
+                ));
+            }
+            _ => {
+                return Err(GpuError::DeviceLost(
+                    "the device went idle without mapping the read-back buffer".into(),
+                ));
+            }
+        }
+        let out = read(&slice.get_mapped_range());
         buffer.unmap();
         self.ctx.check()?;
         Ok(out)
+    }
+
+    /// Maps `buffer` (MAP_READ), copies `bytes` out and unmaps it.
+    fn map_read(&self, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        self.map_with(buffer, bytes, <[u8]>::to_vec)
     }
 
     /// Copies the first `bytes` of `src` to the host.
