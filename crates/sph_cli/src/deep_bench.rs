@@ -31,6 +31,22 @@ pub const NU_REF: f32 = 1.0e-3;
 /// (`--mirror F`; unset: [`sph::solver::DEFAULT_BOUNDARY_MIRROR`]).
 pub static WALL_FACTOR: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
 
+/// `--div-min N` and `--warm-total` of `sph bench deep`: the DFSPH solve's fewest divergence
+/// iterations and whether its density solve warm-starts from the step's whole pressure
+/// ([`sph::solver::Dfsph::min_divergence_iterations`], [`sph::solver::Dfsph::warm_start_total`]).
+pub static SOLVE_OPTIONS: std::sync::OnceLock<(u32, bool)> = std::sync::OnceLock::new();
+
+/// Applies `--mirror`, `--div-min` and `--warm-total` to a DFSPH solve.
+fn apply_options(d: &mut sph::solver::Dfsph) {
+    if let Some(&f) = WALL_FACTOR.get() {
+        d.boundary_mirror = f;
+    }
+    if let Some(&(min, total)) = SOLVE_OPTIONS.get() {
+        d.min_divergence_iterations = min;
+        d.warm_start_total = total;
+    }
+}
+
 /// A solver as the bench runs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
@@ -297,9 +313,7 @@ pub fn build_with(
     world.add_particles(fluid.into_iter().map(|p| (p, Vec3::ZERO)));
     if let (Method::Dfsph(m), Some(d)) = (method, world.dfsph_mut()) {
         d.method = m;
-        if let Some(&f) = WALL_FACTOR.get() {
-            d.boundary_mirror = f;
-        }
+        apply_options(d);
     }
     Ok(world)
 }
@@ -415,8 +429,13 @@ pub fn parse_method(name: &str) -> Result<Method, String> {
     Ok(match name.to_ascii_lowercase().as_str() {
         "jacobi" | "old" => Method::Dfsph(DfsphMethod::Jacobi),
         "pjacobi" => Method::Dfsph(DfsphMethod::ProjectedJacobi { omega: 1.0 }),
-        "pjacobi-0.5" => Method::Dfsph(DfsphMethod::ProjectedJacobi { omega: 0.5 }),
         "cg" => Method::Dfsph(DfsphMethod::ConjugateGradient),
+        m if m.starts_with("pjacobi-") => {
+            let omega: f32 = m["pjacobi-".len()..]
+                .parse()
+                .map_err(|_| format!("`{m}`: pjacobi-OMEGA, e.g. pjacobi-0.7"))?;
+            Method::Dfsph(DfsphMethod::ProjectedJacobi { omega })
+        }
         "wcsph" => Method::Wcsph,
         "muller" | "muller2003" => Method::Muller2003,
         m => {
@@ -457,6 +476,8 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
             .map_err(|_| format!("--mirror: `{f}` is not a number"))?;
         let _ = WALL_FACTOR.set(f);
     }
+    let div_min = num("div-min", 1.0)? as u32;
+    let _ = SOLVE_OPTIONS.set((div_min, get("warm-total").is_some()));
     if let Some(scene) = get("trace").or_else(|| get("run")) {
         let scene = parse_scene(&scene)?;
         let method = parse_method(&get("method").unwrap_or_else(|| "cg".into()))?;
@@ -762,8 +783,8 @@ pub fn hydrostatic_probe(method: DfsphMethod, tolerance_pct: f32) -> Result<Hydr
         .dfsph_mut()
         .ok_or("the hydrostatic probe needs DFSPH")?
         .method = method;
-    if let (Some(&f), Some(d)) = (WALL_FACTOR.get(), world.dfsph_mut()) {
-        d.boundary_mirror = f;
+    if let Some(d) = world.dfsph_mut() {
+        apply_options(d);
     }
     let n0 = world.len();
     let mut res = HydroResult::default();

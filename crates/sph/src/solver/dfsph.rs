@@ -149,6 +149,14 @@ pub struct Dfsph {
     pub max_divergence_error: f32,
     /// Most divergence iterations.
     pub max_divergence_iterations: u32,
+    /// Fewest divergence iterations (1, the default, as in Bender & Koschier's implementation;
+    /// 0: the divergence solve leaves a velocity field that is already within its tolerance
+    /// alone instead of taking back the density rate the last density solve set on purpose).
+    pub min_divergence_iterations: u32,
+    /// Warm-start the conjugate gradient and projected Jacobi density solves from the step's
+    /// whole pressure: last step's density κ plus this step's divergence κ (default false:
+    /// the density κ alone). The old Jacobi scheme ignores it.
+    pub warm_start_total: bool,
     /// Warm-start from the previous step's κ.
     pub warm_start: bool,
     /// How the solves iterate.
@@ -212,6 +220,8 @@ impl Dfsph {
             divergence_solve,
             max_divergence_error,
             max_divergence_iterations,
+            min_divergence_iterations: 1,
+            warm_start_total: false,
             warm_start,
             method,
             boundary_mirror: DEFAULT_BOUNDARY_MIRROR,
@@ -670,7 +680,11 @@ impl Dfsph {
                 self.min_iterations,
                 self.max_iterations,
             ),
-            Solve::Divergence => (self.max_divergence_error, 1, self.max_divergence_iterations),
+            Solve::Divergence => (
+                self.max_divergence_error,
+                self.min_divergence_iterations,
+                self.max_divergence_iterations,
+            ),
         };
         let kappa = ctx.carried.expect_mut(which.carried_field());
         let fields = &mut *ctx.fields;
@@ -758,9 +772,24 @@ impl Dfsph {
                 self.min_iterations,
                 self.max_iterations,
             ),
-            Solve::Divergence => (self.max_divergence_error, 1, self.max_divergence_iterations),
+            Solve::Divergence => (
+                self.max_divergence_error,
+                self.min_divergence_iterations,
+                self.max_divergence_iterations,
+            ),
         };
+        // the step's whole pressure as the density solve's start (see `warm_start_total`)
+        let divergence_kappa =
+            match which == Solve::Density && self.warm_start_total && self.divergence_solve {
+                true => ctx.carried.get(DIVERGENCE_KAPPA).map(|d| d.to_vec()),
+                false => None,
+            };
         let kappa = ctx.carried.expect_mut(which.carried_field());
+        if let Some(d) = divergence_kappa {
+            for (k, d) in kappa.iter_mut().zip(d) {
+                *k = k.max(0.0) + d.max(0.0);
+            }
+        }
         let fields = &*ctx.fields;
         // the old scheme keeps its single mirrored pressure (see BOUNDARY_MIRROR)
         let b_vol: &[f32] = if self.method == DfsphMethod::Jacobi || self.boundary_mirror == 1.0 {
