@@ -472,6 +472,160 @@ pub fn resting_water(seconds: f32) -> String {
     out
 }
 
+/// The teapot scene as the app runs it, without the teapot: [`teapot_like_world`]'s table
+/// and cup with `particles` particles, the app's settings (DFSPH at 0.05 %, CFL 0.4 with
+/// substeps of at most 4 ms, no settings viscosity) and game water
+/// ([`EffectSpec::GAME_WATER`]: standard viscosity ν = 10⁻³ m²/s, σ = 0.0728 N/m with
+/// adhesion 0.5, wall friction ν_b = 10⁻³ m²/s). Three quarters of the particles start as a
+/// column in the cup; a nozzle 19 cm above the cup's floor pours the rest in (the app's spout:
+/// r = 6 mm, 0.5 m/s), so the substeps are those of a stream falling into a pool.
+pub fn game_water_world(particles: usize) -> FluidWorld {
+    let mut w = teapot_like_world(Variant::Static);
+    let mut settings = *w.settings();
+    settings.max_particles = particles;
+    settings.viscosity = ViscosityModel::None;
+    settings.time_step = TimeStepMode::Cfl {
+        cfl: 0.4,
+        dt_min: 1.0e-5,
+        dt_max: 4.0e-3,
+    };
+    settings.max_substeps = 40;
+    w.set_settings(settings).expect("valid settings");
+    let column = particles * 3 / 4;
+    if w.len() > column {
+        w.particles.truncate(column);
+    }
+    w.set_effects(EffectSpec::GAME_WATER.to_vec())
+        .expect("game water is valid");
+    w.add_emitter(NozzleEmitter {
+        position: Vec3::new(-0.03, 0.196, 0.0),
+        direction: Vec3::new(0.3, -1.0, 0.0),
+        radius: 0.006,
+        speed: 0.5,
+        rate: None,
+        enabled: true,
+    });
+    w
+}
+
+/// Options of [`game_water`].
+#[derive(Debug, Clone)]
+pub struct GameWaterOptions {
+    /// Particle counts, one row each.
+    pub particles: Vec<usize>,
+    /// Simulated seconds from the fill before the timing starts.
+    pub warmup: f32,
+    /// Simulated seconds timed per run.
+    pub seconds: f32,
+    /// Runs per row (each from the same state).
+    pub repeats: usize,
+    /// Print each run on stderr.
+    pub progress: bool,
+}
+
+impl Default for GameWaterOptions {
+    fn default() -> Self {
+        Self {
+            particles: vec![2000, 8000],
+            warmup: 0.3,
+            seconds: 0.5,
+            repeats: 3,
+            progress: true,
+        }
+    }
+}
+
+/// Times [`game_water_world`] in frames of 1/60 s, as the app steps it; returns a Markdown
+/// table with wall and CPU (user + system) time per substep and per simulated second, the
+/// substeps per simulated second, density iterations per substep and the phase breakdown
+/// (medians over the runs for the times, the fastest run for the phases).
+pub fn game_water(opts: &GameWaterOptions) -> String {
+    let mut out = String::from(
+        "| particles | substeps / s | iterations / substep | ms / substep (wall) | CPU ms / substep \
+         | wall s / simulated s | neighbours | divergence | viscosity | surface tension \
+         | friction | other non-pressure | pressure | integrate | emit |\n\
+         | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: \
+         | ---: | ---: | ---: |\n",
+    );
+    let frame = 1.0 / 60.0;
+    for &n in &opts.particles {
+        let mut start = game_water_world(n);
+        for _ in 0..(opts.warmup / frame).round() as usize {
+            start.advance(frame);
+        }
+        let (mut wall, mut cpu, mut best) = (Vec::new(), Vec::new(), None::<(f64, FrameStats)>);
+        let mut sub_per_s = 0.0;
+        let mut iters = 0.0;
+        for run in 0..opts.repeats.max(1) {
+            let mut w = start.clone();
+            let mut total = FrameStats::default();
+            let frames = (opts.seconds / frame).round().max(1.0) as usize;
+            let c0 = crate::system::cpu_seconds();
+            let t = Instant::now();
+            for _ in 0..frames {
+                let f = w.advance(frame);
+                total.substeps += f.substeps;
+                total.simulated += f.simulated;
+                total.pressure_iterations += f.pressure_iterations;
+                total.times.accumulate(&f.times);
+            }
+            let elapsed = t.elapsed().as_secs_f64();
+            let c = crate::system::cpu_seconds()
+                .zip(c0)
+                .map_or(f64::NAN, |(a, b)| a - b);
+            let k = total.substeps.max(1) as f64;
+            let ms = elapsed * 1e3 / k;
+            wall.push(ms);
+            cpu.push(c * 1e3 / k);
+            sub_per_s = k / total.simulated;
+            iters = total.pressure_iterations as f64 / k;
+            if opts.progress {
+                // a fingerprint of the end state: equal between builds that change no sum
+                let print = w
+                    .positions()
+                    .iter()
+                    .zip(w.velocities())
+                    .fold(0.0f64, |s, (x, v)| {
+                        s + (x.x + 2.0 * x.y + 3.0 * x.z) as f64 + (v.x - v.y + 0.5 * v.z) as f64
+                    });
+                eprintln!(
+                    "game water {n}: run {run}: {} substeps, {ms:.3} ms/substep, CPU {:.3} ms/substep, \
+                     {iters:.1} iterations/substep, {} particles, state {print:.9e}",
+                    total.substeps,
+                    c * 1e3 / k,
+                    w.len(),
+                );
+            }
+            if best.as_ref().is_none_or(|(b, _)| ms < *b) {
+                best = Some((ms, total));
+            }
+        }
+        let (_, b) = best.expect("one run");
+        let k = b.substeps.max(1) as f64;
+        let t = &b.times;
+        let eff = |kind: EffectKind| t.effect(kind) / k;
+        let effects: f64 = t.effect_ms.iter().sum::<f64>() / k;
+        let _ = writeln!(
+            out,
+            "| {n} | {sub_per_s:.0} | {iters:.1} | {:.3} | {:.3} | {:.2} | {:.3} | {:.3} | {:.3} \
+             | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            median(&wall),
+            median(&cpu),
+            median(&wall) * sub_per_s / 1e3,
+            t.neighbors_ms / k,
+            t.divergence_ms / k,
+            eff(EffectKind::Viscosity),
+            eff(EffectKind::SurfaceTension),
+            eff(EffectKind::BoundaryFriction),
+            t.non_pressure_ms / k - effects,
+            t.pressure_ms / k,
+            t.integrate_ms / k,
+            t.emit_ms / k,
+        );
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,6 +8,7 @@
 //! sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
 //! sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
 //! sph bench boundary --rest [SECONDS]
+//! sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N]
 //! sph bench gpu [--markdown PATH] [--steps N] [--budget SECONDS] [--no-cpu]
 //! sph            (no arguments: the bundled dam break, DFSPH)
 //! ```
@@ -25,7 +26,9 @@
 //! `bench boundary` times a teapot-like scene (a large table, a cup, 8000 particles) with
 //! boundary culling off and on ([`sph_cli::boundary_bench`]) and prints a Markdown table;
 //! with `--rest` it instead lets the scene's water rest for SECONDS (default 4) and tabulates
-//! how still it gets.
+//! how still it gets; with `--game-water` it times the scene as the app runs it (game water,
+//! CFL stepping, a stream poured into the cup) at the given particle counts
+//! ([`sph_cli::boundary_bench::game_water`]).
 //! `run` prints progress on stderr and one JSON line of statistics on stdout. `dambreak` reads
 //! the peer benchmark's engine-neutral spec (`scene.json`; a copy is bundled) and prints one
 //! JSON line with the peers' keys. The environment variables `METHOD`, `DT` and `T_END` are
@@ -55,6 +58,7 @@ const USAGE: &str = "usage:
   sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
   sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
   sph bench boundary --rest [SECONDS]
+  sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N] [--no-progress]
   sph bench deep [--markdown PATH] [--quick] [--repeats N] [--methods jacobi,pjacobi-0.5,cg] [--only TEXT]
   sph bench deep --write-specs DIR | --trace|--run SCENE [--method M] [--radius R] [--dt S] [--t-end S] [--layers N]
   sph bench deep --hydro TOL_PCT [--method jacobi|pjacobi-0.5|cg]   (the hydrostatic tank: one-step and 100-step read-out)
@@ -305,6 +309,30 @@ fn cmd_bench(args: &Args) -> Result<(), String> {
                 _ => args.number("rest", None)?.unwrap_or(4.0),
             };
             print!("{}", sph_cli::boundary_bench::resting_water(seconds));
+            Ok(())
+        }
+        Some("boundary") if args.get("game-water").is_some() => {
+            args.check_known(&["game-water", "warmup", "seconds", "repeats", "no-progress"])?;
+            let defaults = sph_cli::boundary_bench::GameWaterOptions::default();
+            let particles = match args.get("game-water") {
+                Some("true") | None => defaults.particles.clone(),
+                Some(list) => list
+                    .split(',')
+                    .map(|n| {
+                        n.trim()
+                            .parse()
+                            .map_err(|_| format!("--game-water: `{n}` is not a count"))
+                    })
+                    .collect::<Result<_, _>>()?,
+            };
+            let opts = sph_cli::boundary_bench::GameWaterOptions {
+                particles,
+                warmup: args.number("warmup", None)?.unwrap_or(defaults.warmup),
+                seconds: args.number("seconds", None)?.unwrap_or(defaults.seconds),
+                repeats: args.number("repeats", None)?.unwrap_or(defaults.repeats),
+                progress: args.get("no-progress").is_none_or(|v| v == "false"),
+            };
+            print!("{}", sph_cli::boundary_bench::game_water(&opts));
             Ok(())
         }
         Some("boundary") => {
