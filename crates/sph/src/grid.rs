@@ -46,6 +46,49 @@ pub fn cell_key(c: IVec3) -> u64 {
     spread_bits(f(c.x)) | (spread_bits(f(c.y)) << 1) | (spread_bits(f(c.z)) << 2)
 }
 
+/// Bits of the x coordinate in a cell key (y: shifted by one, z: by two).
+const X_BITS: u64 = 0x1249_2492_4924_9249;
+
+/// The keys of the 27 cells in and around cell `c`, in the order (dz, dy, dx) from −1 to 1
+/// with dx fastest: `cell_key(c + (dx, dy, dz))` for each. Away from the edges of the key
+/// range (every cell the world's domain allows) they are derived from the key of `c` by
+/// adding and subtracting in the interleaved coordinates, without spreading the bits again.
+#[inline]
+pub fn neighbor_keys(c: IVec3) -> [u64; 27] {
+    let inside = |v: i32| (1 - KEY_OFFSET..KEY_MAX - KEY_OFFSET).contains(&v);
+    let mut keys = [0u64; 27];
+    if inside(c.x) && inside(c.y) && inside(c.z) {
+        let key = cell_key(c);
+        // the three values of one interleaved coordinate (mask m, lowest bit l): v − 1, v, v + 1
+        let around = |m: u64| {
+            let l = m & m.wrapping_neg();
+            let v = key & m;
+            [v.wrapping_sub(l) & m, v, (v | !m).wrapping_add(l) & m]
+        };
+        let (xs, ys, zs) = (around(X_BITS), around(X_BITS << 1), around(X_BITS << 2));
+        let mut n = 0;
+        for z in zs {
+            for y in ys {
+                for x in xs {
+                    keys[n] = x | y | z;
+                    n += 1;
+                }
+            }
+        }
+    } else {
+        let mut n = 0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    keys[n] = cell_key(c + IVec3::new(dx, dy, dz));
+                    n += 1;
+                }
+            }
+        }
+    }
+    keys
+}
+
 /// Hash table from cell key to the index of the cell in a [`CellGrid`].
 #[derive(Debug, Default, Clone)]
 struct CellTable {
@@ -241,19 +284,34 @@ impl CellGrid {
     /// `c` to `out` and returns how many there are.
     #[inline]
     pub fn neighborhood(&self, c: IVec3, out: &mut [(u32, u32); 27]) -> usize {
-        let mut n = 0;
         if self.keys.is_empty() {
             return 0;
         }
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if let Some(cell) = self.table.get(cell_key(c + IVec3::new(dx, dy, dz))) {
-                        let cell = cell as usize;
-                        out[n] = (self.cell_start[cell], self.cell_start[cell + 1]);
-                        n += 1;
-                    }
-                }
+        let mut n = 0;
+        for key in neighbor_keys(c) {
+            if let Some(cell) = self.table.get(key) {
+                let cell = cell as usize;
+                out[n] = (self.cell_start[cell], self.cell_start[cell + 1]);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// Like [`CellGrid::neighborhood`] for the cells of `keys` (see [`neighbor_keys`]): writes
+    /// the point ranges of the occupied ones to `out` (at least 27 long) and returns how many
+    /// there are. Grids with the same cell size share the keys.
+    #[inline]
+    pub fn neighborhood_of(&self, keys: &[u64; 27], out: &mut [(u32, u32)]) -> usize {
+        if self.keys.is_empty() {
+            return 0;
+        }
+        let mut n = 0;
+        for &key in keys {
+            if let Some(cell) = self.table.get(key) {
+                let cell = cell as usize;
+                out[n] = (self.cell_start[cell], self.cell_start[cell + 1]);
+                n += 1;
             }
         }
         n
@@ -291,6 +349,39 @@ mod tests {
         }
         assert!(cell_key(IVec3::new(0, 0, 0)) < cell_key(IVec3::new(1, 1, 1)));
         assert!(cell_key(IVec3::new(-1, 0, 0)) < cell_key(IVec3::new(0, 0, 0)));
+    }
+
+    #[test]
+    fn neighbour_keys_are_the_keys_of_the_neighbours() {
+        let edge = KEY_MAX - KEY_OFFSET;
+        let mut cells = vec![
+            IVec3::ZERO,
+            IVec3::new(-1, 0, 1),
+            IVec3::new(-KEY_OFFSET, 3, 5),
+            IVec3::new(edge, -7, 2),
+            IVec3::new(edge - 1, 1 - KEY_OFFSET, edge + 5),
+            IVec3::new(i32::MIN / 2, i32::MAX / 2, 0),
+        ];
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..2000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = |s: u32| ((x >> s) & 0x1f_ffff) as i32 - KEY_OFFSET;
+            cells.push(IVec3::new(v(0), v(21), v(42)));
+        }
+        for c in cells {
+            let keys = neighbor_keys(c);
+            let mut n = 0;
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        assert_eq!(keys[n], cell_key(c + IVec3::new(dx, dy, dz)), "{c}");
+                        n += 1;
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! particle count has settled the build allocates nothing.
 
 use crate::boundary::Boundaries;
-use crate::grid::{CellGrid, cell_of};
+use crate::grid::{CellGrid, cell_of, neighbor_keys};
 use crate::kernel::Kernel;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -217,7 +217,6 @@ impl NeighborLists {
                     let mut fluid_cells = [(0u32, 0u32); 27];
                     // static cells, then kinematic cells
                     let mut boundary_cells = [(0u32, 0u32); 54];
-                    let mut kinematic_cells = [(0u32, 0u32); 27];
                     let (mut nf, mut nb) = (0, 0);
                     let mut last_key = u64::MAX;
                     for local in 0..density.len() {
@@ -226,22 +225,24 @@ impl NeighborLists {
                         let key = grid.key_of(i);
                         if key != last_key {
                             last_key = key;
-                            let c = cell_of(xi, inv_cell);
-                            nf = grid.neighborhood(c, &mut fluid_cells);
+                            let keys = neighbor_keys(cell_of(xi, inv_cell));
+                            // the three grids share the keys of the 27 cells
+                            nf = grid.neighborhood_of(&keys, &mut fluid_cells);
                             nb = 0;
                             if has_boundary {
-                                let first: &mut [(u32, u32); 27] =
-                                    (&mut boundary_cells[..27]).try_into().expect("27 of 54");
-                                nb = b_grid.neighborhood(c, first);
-                                let nk = k_grid.neighborhood(c, &mut kinematic_cells);
-                                for (to, &(a, b)) in
-                                    boundary_cells[nb..].iter_mut().zip(&kinematic_cells[..nk])
-                                {
-                                    *to = (a + k_offset, b + k_offset);
+                                nb = b_grid.neighborhood_of(&keys, &mut boundary_cells);
+                                let nk = k_grid.neighborhood_of(&keys, &mut boundary_cells[nb..]);
+                                for to in &mut boundary_cells[nb..nb + nk] {
+                                    *to = (to.0 + k_offset, to.1 + k_offset);
                                 }
                                 nb += nk;
+                                // a cell another cell of the build read is marked already:
+                                // the plain load spares most cells the atomic swap
                                 for &(a, b) in &boundary_cells[..nb] {
-                                    if read[a as usize].swap(build, Ordering::Relaxed) != build {
+                                    let stamp = &read[a as usize];
+                                    if stamp.load(Ordering::Relaxed) != build
+                                        && stamp.swap(build, Ordering::Relaxed) != build
+                                    {
                                         chunk.boundary_read += (b - a) as usize;
                                     }
                                 }
