@@ -290,7 +290,7 @@ pub fn run(options: &Options, seconds: f64) -> Result<HeadlessReport, HeadlessEr
         solver: world.settings().solver.name(),
         threads: bevy_sph::core::rayon_threads(),
         particle_radius: world.settings().particle_radius,
-        particles: world.len(),
+        particles: fluid.len(),
         particles_max: report.particles_max,
         boundary_particles: world.boundaries.particle_count(),
         simulated_s: report.simulated,

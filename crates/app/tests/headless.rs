@@ -34,6 +34,24 @@ fn the_box_scene_keeps_its_water_at_the_solvers_density_error() {
     assert!((report.real_time_factor * report.wall_s_per_simulated_s - 1.0).abs() < 1e-9);
 }
 
+/// On the GPU backend (lavapipe in CI) the report counts the GPU world's particles, not the
+/// CPU world's (empty while the GPU runs).
+#[test]
+fn the_box_scene_on_the_gpu_reports_the_gpu_worlds_particles() {
+    let options = Options {
+        scene: SceneKind::Box,
+        headless: true,
+        backend: Some(bevy_sph::Backend::Gpu),
+        ..Options::default()
+    };
+    let report = headless::run(&options, 0.05).expect("the box runs");
+    assert_eq!(report.backend, "gpu", "{:?}", report.backend_error);
+    assert_eq!(report.backend_error, None);
+    let block = box_block().count(0.008) as usize;
+    assert_eq!(report.particles, block, "a closed box keeps every particle");
+    assert_eq!(report.particles_max, block);
+}
+
 #[test]
 fn the_teapot_scene_loads_its_models_and_pours() {
     let options = Options {
