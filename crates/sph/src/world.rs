@@ -556,7 +556,6 @@ impl FluidWorld {
             stats.mean_neighbors = self.neighbors.fluid_pairs() as f32 / n as f32;
         }
         stats.boundary_active = self.neighbors.boundary_active();
-        let t_neighbors = Instant::now();
 
         let base_viscosity = self.base_viscosity();
         self.particles.carry_only(self.solver.carried_fields());
@@ -574,8 +573,9 @@ impl FluidWorld {
             fields: &mut self.fields,
             stats: &mut stats,
         };
-        // what the solves derive from the neighbour build (DFSPH's factors)
+        // what the solves derive from the neighbour build (DFSPH's factors), timed with it
         self.solver.prepare(&mut ctx);
+        let t_neighbors = Instant::now();
         // the separation-speed guard (crate::guards) watches both solves of DFSPH
         let separation = self
             .guards
