@@ -1,6 +1,5 @@
 //! Shared helpers of the integration tests (the tests themselves are in `tests/`).
 
-use sph::emitter::lattice;
 use sph::prelude::*;
 
 /// A closed tank of boundary particles with inner walls at [0, size], and a block of fluid on
@@ -9,8 +8,7 @@ use sph::prelude::*;
 /// spacing, more in corners) and the first step throws the fluid off the walls; the peers'
 /// dam-break spec leaves the same gap.
 pub fn tank_with_block(settings: SimulationSettings, size: Vec3, counts: [u32; 3]) -> FluidWorld {
-    let first = Vec3::splat(2.0 * settings.spacing());
-    tank_with_block_at(settings, size, first, counts)
+    sph_test_support::tank::tank_with_block(settings, size, counts)
 }
 
 /// Like [`tank_with_block`], with the first fluid particle at `first`.
@@ -31,11 +29,9 @@ pub fn tank_with_walls(
     counts: [u32; 3],
     layers: u32,
 ) -> FluidWorld {
-    let d = settings.spacing();
-    let mut world = sph_test_support::tank::tank_world_with_layers(settings, size, layers);
-    let pts = lattice(first, counts, d);
-    world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
-    world
+    sph_test_support::tank::tank_with_moving_block_in(settings, size, first, counts, layers, |_| {
+        Vec3::ZERO
+    })
 }
 
 /// DFSPH with these tolerances (per cent).

@@ -1,7 +1,6 @@
 //! A tank of water at rest: DFSPH settles it to the requested density error, and the pressure
 //! at the bottom is within 5 % of ρ g h (hydrostatics, the analytic reference).
 
-use integration_tests::{dfsph, tank_with_block};
 use sph::prelude::*;
 
 #[test]
@@ -20,16 +19,9 @@ fn hydrostatic_pressure_at_a_loose_tolerance_is_what_both_solves_applied() {
 /// Settles the tank with DFSPH at `tolerance_pct` and checks the pressure gradient and the
 /// bottom pressure against ρ g h, within the fraction `bound`.
 fn hydrostatic_tank(tolerance_pct: f32, bound: f64) {
-    let r = 0.02;
-    let d = 2.0 * r;
-    let settings = SimulationSettings {
-        particle_radius: r,
-        solver: dfsph(tolerance_pct, 0.1),
-        ..Default::default()
-    };
     // 10 x 15 x 10 particles, two spacings from the walls of a tank 13 spacings wide
-    let size = Vec3::new(13.0 * d, 30.0 * d, 13.0 * d);
-    let mut world = tank_with_block(settings, size, [10, 15, 10]);
+    let (mut world, size) = sph_test_support::hydrostatic::tank(tolerance_pct);
+    let (r, d) = (world.settings().particle_radius, world.settings().spacing());
     let n0 = world.len();
     let mut errors = Vec::new();
     for _ in 0..1200 {

@@ -3,7 +3,6 @@
 //! Jacobian of the densities it predicts) and the complementarity stopping rule, the water
 //! comes to rest and its pressure is hydrostatic.
 
-use sph::prelude::*;
 use sph::solver::DfsphMethod;
 
 /// The tank of `tests/tests/hydrostatic.rs`: 10 × 15 × 10 particles (r = 2 cm) two spacings
@@ -11,33 +10,9 @@ use sph::solver::DfsphMethod;
 /// and 0.1 % divergence error, solved by conjugate gradient with the single wall term.
 #[test]
 fn conjugate_gradient_tank_comes_to_rest_with_hydrostatic_pressure() {
-    let r = 0.02f32;
-    let d = 2.0 * r;
+    let (mut world, size) = sph_test_support::hydrostatic::tank(0.05);
+    let (r, d) = (world.settings().particle_radius, world.settings().spacing());
     let g = 9.81f32;
-    let settings = SimulationSettings {
-        particle_radius: r,
-        solver: SolverSettings::Dfsph {
-            max_density_error_pct: 0.05,
-            min_iterations: 2,
-            max_iterations: 200,
-            divergence_solve: true,
-            max_divergence_error_pct: 0.1,
-            max_divergence_iterations: 100,
-            warm_start: true,
-        },
-        ..Default::default()
-    };
-    let size = Vec3::new(13.0 * d, 30.0 * d, 13.0 * d);
-    let mut world = sph_test_support::tank::tank_world(settings, size);
-    let mut pts = Vec::new();
-    for i in 0..10 {
-        for j in 0..15 {
-            for k in 0..10 {
-                pts.push(Vec3::splat(2.0 * d) + Vec3::new(i as f32, j as f32, k as f32) * d);
-            }
-        }
-    }
-    world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
     {
         let dfsph = world.dfsph_mut().expect("DFSPH");
         dfsph.method = DfsphMethod::ConjugateGradient;

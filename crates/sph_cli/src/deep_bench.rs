@@ -753,32 +753,8 @@ pub struct HydroResult {
 /// from the walls of a tank 13 × 30 × 13 spacings, 1200 steps of 2 ms) solved by `method` at
 /// `tolerance_pct` (0.1 % divergence): the pressure profile against hydrostatics.
 pub fn hydrostatic_probe(method: DfsphMethod, tolerance_pct: f32) -> Result<HydroResult, String> {
-    let r = 0.02f32;
-    let d = 2.0 * r;
-    let settings = SimulationSettings {
-        particle_radius: r,
-        solver: SolverSettings::Dfsph {
-            max_density_error_pct: tolerance_pct,
-            min_iterations: 2,
-            max_iterations: 200,
-            divergence_solve: true,
-            max_divergence_error_pct: 0.1,
-            max_divergence_iterations: 100,
-            warm_start: true,
-        },
-        ..Default::default()
-    };
-    let size = Vec3::new(13.0 * d, 30.0 * d, 13.0 * d);
-    let mut world = sph_test_support::tank::tank_world(settings, size);
-    let mut pts = Vec::new();
-    for i in 0..10 {
-        for j in 0..15 {
-            for k in 0..10 {
-                pts.push(Vec3::splat(2.0 * d) + Vec3::new(i as f32, j as f32, k as f32) * d);
-            }
-        }
-    }
-    world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
+    let (mut world, size) = sph_test_support::hydrostatic::tank(tolerance_pct);
+    let d = world.settings().spacing();
     world
         .dfsph_mut()
         .ok_or("the hydrostatic probe needs DFSPH")?

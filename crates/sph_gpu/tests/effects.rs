@@ -9,7 +9,6 @@
 
 mod common;
 use common::*;
-use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::emitter::lattice;
 use sph::prelude::*;
 use sph_gpu::{GpuContext, GpuWorld};
@@ -31,29 +30,6 @@ fn cpu_velocities(w: &FluidWorld) -> HashMap<u32, Vec3> {
 fn gpu_velocities(g: &GpuWorld) -> HashMap<u32, Vec3> {
     let s = g.read_state().expect("read-back");
     by_id(&s.ids, &s.velocities)
-}
-
-/// A world of `settings` with a floor of boundary particles at y = 0 (a closed tank `size`)
-/// and a block `counts` on the floor at `first`, with the velocity field `v(x)`.
-fn block_world(
-    settings: SimulationSettings,
-    size: Vec3,
-    first: Vec3,
-    counts: [u32; 3],
-    v: impl Fn(Vec3) -> Vec3,
-) -> FluidWorld {
-    let mut world = FluidWorld::new(settings).expect("valid settings");
-    let walls = sph::sampling::box_container(Vec3::ZERO, size, settings.spacing(), 1)
-        .expect("tank sampling");
-    world.add_boundary(BoundarySet::new(
-        "tank",
-        BoundaryMotion::Static,
-        walls,
-        Pose::default(),
-    ));
-    let pts = lattice(first, counts, settings.spacing());
-    world.add_particles(pts.into_iter().map(|p| (p, v(p))));
-    world
 }
 
 /// (v after one step with `effects`) − (v after one step without), per particle id, divided
@@ -111,7 +87,8 @@ fn effect_accelerations_match_the_cpu_particle_by_particle() {
     let first = Vec3::new(2.0 * d, sph::sampling::WALL_REST_GAP * d, 2.0 * d);
     // sliding along x, sheared in y, wavy in z: every term sees relative velocities
     let flow = |p: Vec3| Vec3::new(0.1 + 4.0 * p.y, 0.0, 0.05 * (80.0 * p.x).sin());
-    let block = block_world(settings, size, first, [10, 5, 10], flow);
+    let block =
+        sph_test_support::tank::tank_with_moving_block(settings, size, first, [10, 5, 10], flow);
     // the same with a clump at half the spacing inside: those particles have more neighbours
     // than a list holds, and their sums walk the grid
     let mut clumped = block.clone();
@@ -322,7 +299,7 @@ fn a_block_sliding_on_a_floor_slows_down_like_on_the_cpu() {
     let size = Vec3::new(30.0 * d, 10.0 * d, 12.0 * d);
     let gap = sph::sampling::WALL_REST_GAP * d;
     let v0 = 0.2;
-    let mut cpu = block_world(
+    let mut cpu = sph_test_support::tank::tank_with_moving_block(
         settings,
         size,
         Vec3::new(3.0 * d, gap, gap),

@@ -57,6 +57,18 @@ fn non_finite_and_out_of_domain_particles_are_removed_and_counted_like_the_cpu()
     assert_eq!(gpu.len(), n0 - 3);
 }
 
+/// A nozzle 0.5 m up pouring down at 2 m/s.
+fn nozzle() -> NozzleEmitter {
+    NozzleEmitter {
+        position: Vec3::new(0.0, 0.5, 0.0),
+        direction: Vec3::NEG_Y,
+        radius: 0.1,
+        speed: 2.0,
+        rate: None,
+        enabled: true,
+    }
+}
+
 /// A scene that starts empty (the app's teapot pours from an emitter) hands its particles back
 /// to the CPU before and after the first ones are emitted: the empty read-back is not cast in
 /// place (an empty `Vec<u8>` is not 4-aligned).
@@ -70,14 +82,7 @@ fn an_empty_world_and_its_first_emitted_particles_hand_back_to_the_cpu() {
         ..Default::default()
     };
     let mut cpu = FluidWorld::new(settings).expect("settings");
-    cpu.add_emitter(NozzleEmitter {
-        position: Vec3::new(0.0, 0.5, 0.0),
-        direction: Vec3::NEG_Y,
-        radius: 0.1,
-        speed: 2.0,
-        rate: None,
-        enabled: true,
-    });
+    cpu.add_emitter(nozzle());
     let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
     assert_eq!(gpu.len(), 0);
     gpu.write_to(&mut cpu).expect("empty hand-back");
@@ -111,14 +116,7 @@ fn emitter_budget_and_kill_volume_counts_follow_the_cpu() {
         ..Default::default()
     };
     let mut cpu = FluidWorld::new(settings).expect("settings");
-    cpu.add_emitter(NozzleEmitter {
-        position: Vec3::new(0.0, 0.5, 0.0),
-        direction: Vec3::NEG_Y,
-        radius: 0.1,
-        speed: 2.0,
-        rate: None,
-        enabled: true,
-    });
+    cpu.add_emitter(nozzle());
     cpu.kill_volumes.push(KillVolume {
         region: Aabb::new(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, -0.6, 1.0)),
     });

@@ -7,6 +7,33 @@
 
 use sph::prelude::*;
 
+/// The hydrostatic tank of the tests and `sph bench deep --hydro`: 10 × 15 × 10 particles of
+/// r = 2 cm, two spacings from the walls of a single-layer tank 13 × 30 × 13 spacings inside,
+/// DFSPH at `tolerance_pct` mean density error and 0.1 % divergence error (2–200 density
+/// iterations, warm started). Returns the world and the tank's inner size.
+pub fn tank(tolerance_pct: f32) -> (FluidWorld, Vec3) {
+    let r = 0.02;
+    let d = 2.0 * r;
+    let settings = SimulationSettings {
+        particle_radius: r,
+        solver: SolverSettings::Dfsph {
+            max_density_error_pct: tolerance_pct,
+            min_iterations: 2,
+            max_iterations: 200,
+            divergence_solve: true,
+            max_divergence_error_pct: 0.1,
+            max_divergence_iterations: 100,
+            warm_start: true,
+        },
+        ..Default::default()
+    };
+    let size = Vec3::new(13.0 * d, 30.0 * d, 13.0 * d);
+    (
+        crate::tank::tank_with_block(settings, size, [10, 15, 10]),
+        size,
+    )
+}
+
 /// What [`pressure_profile`] read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PressureProfile {

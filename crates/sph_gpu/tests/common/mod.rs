@@ -3,8 +3,6 @@
 
 #![allow(dead_code)]
 
-use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
-use sph::emitter::lattice;
 use sph::prelude::*;
 use sph_gpu::GpuContext;
 
@@ -28,33 +26,21 @@ pub fn gpu() -> Option<GpuContext> {
     }
 }
 
-/// A closed single-layer tank of boundary particles with inner walls at [0, size] (as
-/// `sph_cli::tank::tank_world`), and a block of fluid on the walls' lattice starting at
-/// `first`, `counts` particles per axis.
+/// A closed single-layer tank of boundary particles with inner walls at [0, size], and a
+/// block of fluid at rest on the walls' lattice starting at `first`, `counts` particles per
+/// axis (`sph_test_support::tank`, as the CPU integration tests build theirs).
 pub fn tank_with_block_at(
     settings: SimulationSettings,
     size: Vec3,
     first: Vec3,
     counts: [u32; 3],
 ) -> FluidWorld {
-    let mut world = FluidWorld::new(settings).expect("valid settings");
-    let walls = sph::sampling::box_container(Vec3::ZERO, size, settings.spacing(), 1)
-        .expect("tank sampling");
-    world.add_boundary(BoundarySet::new(
-        "tank",
-        BoundaryMotion::Static,
-        walls,
-        Pose::default(),
-    ));
-    let pts = lattice(first, counts, settings.spacing());
-    world.add_particles(pts.into_iter().map(|p| (p, Vec3::ZERO)));
-    world
+    sph_test_support::tank::tank_with_moving_block(settings, size, first, counts, |_| Vec3::ZERO)
 }
 
 /// Like [`tank_with_block_at`], the block two spacings from the walls.
 pub fn tank_with_block(settings: SimulationSettings, size: Vec3, counts: [u32; 3]) -> FluidWorld {
-    let first = Vec3::splat(2.0 * settings.spacing());
-    tank_with_block_at(settings, size, first, counts)
+    sph_test_support::tank::tank_with_block(settings, size, counts)
 }
 
 /// DFSPH with these tolerances (per cent), as the CPU integration tests use it.
