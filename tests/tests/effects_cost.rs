@@ -133,19 +133,15 @@ fn explicit_effects_bound_the_step_and_the_implicit_one_does_not() {
         kinematic_viscosity: 0.01,
     })
     .unwrap();
-    // each part within the bound, a step in up to MAX_VISCOUS_SUBSTEPS parts
-    let parts = sph::effects::MAX_VISCOUS_SUBSTEPS as f32;
     let bound = sph::world::VISCOUS_NUMBER * d * d / 0.01;
-    assert!((w.viscous_part_limit() / bound - 1.0).abs() < 1e-5);
-    assert!((w.step_limits(0.4).viscous / (parts * bound) - 1.0).abs() < 1e-5);
+    assert!((w.step_limits(0.4).viscous / bound - 1.0).abs() < 1e-5);
     w.add_effect(EffectSpec::Viscosity {
         model: ViscosityModel::Standard,
         kinematic_viscosity: 0.05,
     })
     .unwrap();
     let bound = sph::world::VISCOUS_NUMBER * d * d / 0.05;
-    assert!((w.viscous_part_limit() / bound - 1.0).abs() < 1e-5);
-    assert!((w.step_limits(0.4).viscous / (parts * bound) - 1.0).abs() < 1e-5);
+    assert!((w.step_limits(0.4).viscous / bound - 1.0).abs() < 1e-5);
     // a second bulk viscosity is refused, and nothing changes
     let e = w
         .add_effect(EffectSpec::ImplicitViscosity {
@@ -167,5 +163,4 @@ fn explicit_effects_bound_the_step_and_the_implicit_one_does_not() {
     })
     .unwrap();
     assert!(w.step_limits(0.4).viscous.is_infinite());
-    assert!(w.viscous_part_limit().is_infinite());
 }

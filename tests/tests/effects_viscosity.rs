@@ -11,13 +11,12 @@
 //! mode.
 //!
 //! The implicit viscosity (Weiler et al. 2018) runs at ν dt/(2r)² = 1.25, twelve times the
-//! explicit bound [`VISCOUS_NUMBER`]; the explicit standard viscosity blows up at that step
-//! (its [`MAX_VISCOUS_SUBSTEPS`] parts are still three bounds each), and at its bound, and at
-//! 3.5 bounds in four parts, decays at the rate of its effective viscosity (0.70 ν at h = 2
-//! spacings, see `sph::effects::viscosity::lattice_normalisation`).
+//! explicit bound [`VISCOUS_NUMBER`]; the explicit standard viscosity blows up at that step,
+//! and at its bound decays at the rate of its effective viscosity (0.70 ν at h = 2 spacings,
+//! see `sph::effects::viscosity::lattice_normalisation`).
 
 use glam::Vec3;
-use sph::effects::{EffectSpec, MAX_VISCOUS_SUBSTEPS};
+use sph::effects::EffectSpec;
 use sph::prelude::*;
 use sph::world::VISCOUS_NUMBER;
 
@@ -96,33 +95,20 @@ fn amplitude(world: &FluidWorld, radius: f64) -> f64 {
 /// for viscosity ν, or None if the run blew up (non-finite values or speeds above 1 m/s,
 /// ten times the start).
 fn decay_rate(effect: EffectSpec, dt: f32, duration: f32) -> Option<(f64, f64)> {
-    decay_rate_in_parts(effect, dt, duration).map(|(rate, exact, _)| (rate, exact))
-}
-
-/// [`decay_rate`] and the parts the steps applied the explicit viscous terms in.
-fn decay_rate_in_parts(effect: EffectSpec, dt: f32, duration: f32) -> Option<(f64, f64, u32)> {
     let (mut world, radius) = drop_with_mode(effect);
     let a0 = amplitude(&world, radius);
     let steps = (duration / dt).round() as usize;
-    let mut parts = 0;
     for _ in 0..steps {
         world.step(dt);
         let s = world.last_stats();
         if s.non_finite > 0 || !s.max_speed.is_finite() || s.max_speed >= 1.0 {
             return None;
         }
-        parts = s.viscous_substeps;
     }
     let ratio = amplitude(&world, radius) / a0;
     let rate = -ratio.ln() / (steps as f64 * dt as f64);
     rate.is_finite()
-        .then_some((rate, NU as f64 * BETA * BETA / (radius * radius), parts))
-}
-
-/// The standard form's effective viscosity at h = 2 spacings (cubic spline), over ν.
-fn effective_viscosity() -> f64 {
-    1.0 / sph::effects::viscosity::lattice_normalisation(&sph::kernel::CubicSpline::new(2.0 * D), D)
-        as f64
+        .then_some((rate, NU as f64 * BETA * BETA / (radius * radius)))
 }
 
 #[test]
@@ -162,7 +148,10 @@ fn explicit_viscosity_at_its_bound_damps_at_its_effective_viscosity() {
         kinematic_viscosity: NU,
     };
     let (rate, exact) = decay_rate(explicit, dt, 0.1).expect("stable at its bound");
-    let effective = effective_viscosity();
+    // the standard form's lattice sum at h = 2 spacings (cubic spline)
+    let effective = 1.0
+        / sph::effects::viscosity::lattice_normalisation(&sph::kernel::CubicSpline::new(2.0 * D), D)
+            as f64;
     println!(
         "explicit standard at its bound (dt = {dt:.1e} s): decay rate {rate:.2} 1/s, exact \
          {exact:.2} 1/s for ν, {:.2} 1/s for its effective {effective:.2} ν ({:+.1} %)",
@@ -173,29 +162,5 @@ fn explicit_viscosity_at_its_bound_damps_at_its_effective_viscosity() {
         (rate / (effective * exact) - 1.0).abs() < 0.15,
         "{rate} against {}",
         effective * exact
-    );
-}
-
-#[test]
-fn explicit_viscosity_beyond_its_bound_runs_in_parts_and_damps_at_its_effective_viscosity() {
-    let bound = VISCOUS_NUMBER * D * D / NU;
-    let dt = 3.5 * bound;
-    let explicit = EffectSpec::Viscosity {
-        model: ViscosityModel::Standard,
-        kinematic_viscosity: NU,
-    };
-    let (rate, exact, parts) =
-        decay_rate_in_parts(explicit, dt, 0.1).expect("stable in parts within the bound");
-    assert_eq!(parts, 4, "3.5 bounds take four parts");
-    assert!(parts <= MAX_VISCOUS_SUBSTEPS);
-    let effective = effective_viscosity() * exact;
-    println!(
-        "explicit standard at 3.5 bounds in {parts} parts (dt = {dt:.1e} s): decay rate \
-         {rate:.2} 1/s, {effective:.2} 1/s for its effective viscosity ({:+.1} %)",
-        100.0 * (rate / effective - 1.0)
-    );
-    assert!(
-        (rate / effective - 1.0).abs() < 0.15,
-        "{rate} against {effective}"
     );
 }

@@ -1,13 +1,10 @@
 //! The step-size guards: explicit viscosity has a stability bound ν dt / (2r)² ≲ 0.14
-//! (measured, see `sph::world::VISCOUS_NUMBER`). A step applies the viscous terms in up to
-//! `sph::effects::MAX_VISCOUS_SUBSTEPS` parts, each within the bound; steps beyond that many
-//! bounds are split (fixed mode) or shortened (CFL mode), and the frame statistics say so.
-//! Without the guard this resting block (r = 4 mm, ν = 0.01 m²/s, 4 ms steps: ν dt / (2r)² =
-//! 0.63, four parts of 0.16) blows up within 0.1 s.
+//! (measured, see `sph::world::VISCOUS_NUMBER`). Steps beyond it are split (fixed mode) or
+//! shortened (CFL mode), and the frame statistics say so. Without the guard this resting block
+//! (r = 4 mm, ν = 0.01 m²/s, 4 ms steps: ν dt / (2r)² = 0.63) blows up within 0.1 s.
 
 use glam::Vec3;
 use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
-use sph::effects::MAX_VISCOUS_SUBSTEPS;
 use sph::emitter::lattice;
 use sph::settings::{SimulationSettings, SolverSettings, TimeStepMode};
 use sph::world::{FluidWorld, VISCOUS_NUMBER};
@@ -68,9 +65,7 @@ fn assert_at_rest(world: &FluidWorld, max_speed: f32) {
 fn the_viscous_bound_is_the_documented_number() {
     let world = resting_block(TimeStepMode::Fixed { dt: 0.004 });
     let limits = world.step_limits(0.4);
-    let part = VISCOUS_NUMBER * 0.008 * 0.008 / 0.01;
-    assert!((world.viscous_part_limit() - part).abs() < 1e-9);
-    let expected = MAX_VISCOUS_SUBSTEPS as f32 * part;
+    let expected = VISCOUS_NUMBER * 0.008 * 0.008 / 0.01;
     assert!((limits.viscous - expected).abs() < 1e-9 * expected.max(1.0));
     assert_eq!(limits.min(), limits.viscous, "viscosity binds here");
     assert!(limits.acoustic.is_infinite(), "DFSPH has no speed of sound");
@@ -81,11 +76,9 @@ fn fixed_steps_beyond_the_viscous_bound_are_split_and_reported() {
     let mut world = resting_block(TimeStepMode::Fixed { dt: 0.004 });
     let (limited, substeps, max_speed) = run(&mut world);
     assert_at_rest(&world, max_speed);
-    // each 4 ms step becomes ceil(4 / (4 · 0.64)) = 2 substeps, each of ceil(2 / 0.64) = 4
-    // viscous parts
+    // each 4 ms step becomes ceil(4 / 0.64) = 7 substeps
     assert_eq!(limited, 250, "every fixed step was split for viscosity");
-    assert_eq!(substeps, 250 * 2);
-    assert_eq!(world.last_stats().viscous_substeps, 4);
+    assert_eq!(substeps, 250 * 7);
 }
 
 #[test]
@@ -98,14 +91,8 @@ fn cfl_steps_respect_the_viscous_bound_and_report_it() {
     let (limited, substeps, max_speed) = run(&mut world);
     assert_at_rest(&world, max_speed);
     assert_eq!(limited, substeps, "viscosity bound every substep");
-    let bound = MAX_VISCOUS_SUBSTEPS as f32 * VISCOUS_NUMBER * 0.008 * 0.008 / 0.01;
-    assert!(substeps as f32 >= 1.0 / bound, "{substeps} substeps in 1 s");
-    // frames of 1/60 s in equal substeps within the bound: 7 of 2.38 ms each
-    let per_frame = (1.0 / 60.0 / bound).ceil() as u32;
-    assert_eq!(
-        substeps,
-        60 * per_frame,
-        "the parts should let the substeps reach the bound"
+    assert!(
+        substeps as f32 >= 1.0 / (VISCOUS_NUMBER * 0.008 * 0.008 / 0.01),
+        "{substeps} substeps in 1 s"
     );
-    assert_eq!(world.last_stats().viscous_substeps, MAX_VISCOUS_SUBSTEPS);
 }

@@ -174,10 +174,9 @@ pub fn scene_settings(kind: SceneKind) -> SphSettings {
 pub fn scene_effects(kind: SceneKind) -> SphEffects {
     match kind {
         // the plugin's game water (sph::effects::EffectSpec::GAME_WATER): viscosity
-        // ν = 10⁻³ m²/s (its bound 0.1 (2r)²/ν = 2.5 ms, taken in up to four parts of a
-        // substep: the 4 ms dt_max or the stream's CFL step binds), water's σ with the
-        // adhesion of docs/effects.md (the stream holds together and wets the cup) and wall
-        // friction at ν_b = ν (the same bound)
+        // ν = 10⁻³ m²/s (its step bound 0.1 (2r)²/ν = 2.5 ms stays above the stream's CFL
+        // step), water's σ with the adhesion of docs/effects.md (the stream holds together and
+        // wets the cup) and wall friction at ν_b = ν (the same step bound)
         SceneKind::Teapot => SphEffects::game_water(),
         // the report's box: explicit viscosity only
         SceneKind::Box => SphEffects::new([EffectSpec::Viscosity {
@@ -570,15 +569,12 @@ mod tests {
         world
             .set_effects(vec![scene_effects(SceneKind::Teapot).0[0]])
             .unwrap();
-        let viscosity_only = world.viscous_part_limit();
+        let viscosity_only = world.step_limits(0.4).viscous;
         world
             .set_effects(scene_effects(SceneKind::Teapot).to_core())
             .unwrap();
-        assert_eq!(world.viscous_part_limit(), viscosity_only);
+        assert_eq!(world.step_limits(0.4).viscous, viscosity_only);
         assert!((viscosity_only - 2.5e-3).abs() < 1e-6, "{viscosity_only}");
-        // a substep takes it in up to four parts: the 4 ms dt_max binds first
-        let limit = world.step_limits(0.4).viscous;
-        assert!((limit - 1.0e-2).abs() < 1e-6, "{limit}");
     }
 
     #[test]

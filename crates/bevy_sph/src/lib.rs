@@ -181,10 +181,9 @@
 //! substep the stability bounds allow, clamped to `dt_min..=dt_max`; [`TimeStepMode::Fixed`]
 //! substeps are split when they exceed them. The bounds
 //! ([`StepLimits`](crate::core::world::StepLimits)) are CFL, `cfl` · 2r over the fastest speed
-//! (and over the speed of sound for WCSPH), and explicit viscosity: a substep applies it in
-//! parts of at most 0.1 (2r)²/ν, up to four (`sph::effects::MAX_VISCOUS_SUBSTEPS`), so
-//! dt ≤ 0.4 (2r)²/ν; [`FrameStats::viscosity_limited`] counts the substeps the latter shrank.
-//! At millimetre radii the default ν = 0.01 m²/s forces tiny substeps: use ν ≈ 1e-3 m²/s. Past
+//! (and over the speed of sound for WCSPH), and explicit viscosity, dt ≤ 0.1 (2r)²/ν;
+//! [`FrameStats::viscosity_limited`] counts the substeps the latter shrank. At millimetre
+//! radii the default ν = 0.01 m²/s forces tiny substeps: use ν ≈ 1e-3 m²/s. Past
 //! `max_substeps` per fixed step the remaining time is dropped.
 //!
 //! `max_separation_speed` (10 m/s by default, `f32::INFINITY` for off) keeps fluid spawned into

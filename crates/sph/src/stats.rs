@@ -93,10 +93,6 @@ pub struct StepStats {
     /// Iterations of the implicit viscosity solve (0 without it).
     #[serde(default)]
     pub viscosity_iterations: u32,
-    /// Parts the explicit viscous terms were applied in (1 when the step is within their
-    /// bound; see [`crate::effects::viscous_substeps`]).
-    #[serde(default)]
-    pub viscous_substeps: u32,
     /// Mean compression the density solve predicted when it stopped (fraction).
     pub solver_density_error: f32,
     /// True if the density solve stopped at its iteration cap before its tolerance.
@@ -143,9 +139,7 @@ pub struct FrameStats {
     /// fixed steps that needed more than [`crate::world::MAX_FIXED_SPLIT`] parts (split into that many, each
     /// still beyond the bound): substeps taken larger than the stability bounds allow.
     pub cfl_clamped: u32,
-    /// Fixed steps that were split because a particle would have moved more than half its
-    /// diameter ([`crate::world::FIXED_SPLIT_CFL`]), the sound of a compressible solver more
-    /// than one, or the explicit viscous terms needed more than their parts.
+    /// Fixed steps that were split because a particle would have moved more than its diameter.
     pub fixed_step_splits: u32,
     /// Substeps made smaller than `dt_max` (CFL mode) or split (fixed mode) because of the
     /// explicit-viscosity bound (see [`crate::world::StepLimits`]).

@@ -2,10 +2,7 @@
 
 use crate::boundary::{Boundaries, BoundaryId, BoundarySet};
 use crate::collider::{Collider, resolve_particles};
-use crate::effects::{
-    Effect, EffectContext, EffectKind, EffectSpec, Effects, ExplicitViscosity,
-    MAX_VISCOUS_SUBSTEPS, viscous_substeps,
-};
+use crate::effects::{Effect, EffectContext, EffectKind, EffectSpec, Effects, ExplicitViscosity};
 use crate::emitter::{EmitterState, FluidBlock, KillVolume, NozzleEmitter};
 use crate::error::ValidationError;
 use crate::grid::CellGrid;
@@ -283,36 +280,17 @@ impl FluidWorld {
             .solver
             .sound_speed(self.settings.rest_density)
             .map_or(f32::INFINITY, |c| cfl * d / c.max(1.0e-6));
-        // explicit viscosity (the settings' or an effect's) and boundary friction, taken in
-        // up to MAX_VISCOUS_SUBSTEPS parts of a step, and the custom forces' own bounds; the
+        // explicit viscosity (the settings' or an effect's) and boundary friction; the
         // implicit viscosity has no bound
-        let viscous = (self.viscous_part_limit() * MAX_VISCOUS_SUBSTEPS as f32)
-            .min(self.effects.custom_step_limit(d));
+        let viscous = self
+            .base_viscosity()
+            .map_or(f32::INFINITY, |v| v.step_limit(d))
+            .min(self.effects.step_limit(d));
         StepLimits {
             advective,
             acoustic,
             viscous,
         }
-    }
-
-    /// The bounds that split a fixed step: [`FluidWorld::step_limits`] with the advective
-    /// bound at Courant number [`FIXED_SPLIT_CFL`] and the acoustic one at 1.
-    pub fn fixed_split_limits(&self) -> StepLimits {
-        StepLimits {
-            advective: self.step_limits(FIXED_SPLIT_CFL).advective,
-            ..self.step_limits(1.0)
-        }
-    }
-
-    /// The bound of the explicit viscous terms (the settings' viscosity, an explicit
-    /// `Viscosity` effect, `BoundaryFriction`): [`VISCOUS_NUMBER`] · (2r)²/ν for the largest ν
-    /// (s), infinite if there are none. A step longer than this applies them in
-    /// [`viscous_substeps`] parts.
-    pub fn viscous_part_limit(&self) -> f32 {
-        let d = self.settings.spacing();
-        self.base_viscosity()
-            .map_or(f32::INFINITY, |v| v.step_limit(d))
-            .min(self.effects.viscous_step_limit(d))
     }
 
     /// Largest step the stability bounds allow with Courant number `cfl`: the smallest of
@@ -425,9 +403,9 @@ impl FluidWorld {
                         self.fixed_remainder = 0.0;
                         break;
                     }
-                    // guard: never move a particle more than half its diameter in one
-                    // substep, nor take a step the explicit viscosity cannot stand
-                    let limits = self.fixed_split_limits();
+                    // guard: never move a particle more than its diameter in one substep,
+                    // nor take a step the explicit viscosity cannot stand
+                    let limits = self.step_limits(1.0);
                     let limit = limits.min();
                     let parts = if dt > limit {
                         frame.fixed_step_splits += 1;
@@ -580,8 +558,6 @@ impl FluidWorld {
         stats.boundary_active = self.neighbors.boundary_active();
 
         let base_viscosity = self.base_viscosity();
-        let viscous_parts = viscous_substeps(dt, self.viscous_part_limit());
-        stats.viscous_substeps = viscous_parts;
         self.particles.carry_only(self.solver.carried_fields());
         let (position, velocity, carried) = self.particles.step_view();
         let mut ctx = StepContext {
@@ -631,7 +607,6 @@ impl FluidWorld {
             },
             base_viscosity,
             s.gravity,
-            viscous_parts,
             ctx.velocity,
             &mut fields.acceleration,
             ctx.stats,
@@ -756,11 +731,9 @@ pub struct StepLimits {
     pub advective: f32,
     /// cfl · 2r / c for the compressible solvers (speed of sound c), else infinite.
     pub acoustic: f32,
-    /// [`MAX_VISCOUS_SUBSTEPS`] · [`VISCOUS_NUMBER`] · (2r)² / ν for the explicit viscous
-    /// terms in force (the settings' viscosity, a `Viscosity` or `BoundaryFriction` effect;
-    /// the largest ν binds), which a step applies in up to that many parts (see
-    /// [`FluidWorld::viscous_part_limit`]), and the bounds of custom forces; else infinite
-    /// (also with `ImplicitViscosity`, which needs no bound).
+    /// [`VISCOUS_NUMBER`] · (2r)² / ν for the explicit viscous terms in force (the settings'
+    /// viscosity, a `Viscosity` or `BoundaryFriction` effect; the largest ν binds), else
+    /// infinite (also with `ImplicitViscosity`, which needs no bound).
     pub viscous: f32,
 }
 
@@ -770,12 +743,6 @@ impl StepLimits {
         self.advective.min(self.acoustic).min(self.viscous)
     }
 }
-
-/// Courant number of the guard that splits fixed steps ([`TimeStepMode::Fixed`]): no particle
-/// moves more than this many diameters in a part (the compressible solvers' sound crosses at
-/// most one). DFSPH throws particles through single-layer walls in impacts at Courant 0.7 and
-/// more (`docs/deep_water.md`, section 1), and none at 0.4.
-pub const FIXED_SPLIT_CFL: f32 = 0.5;
 
 /// Most parts a fixed step is split into (see [`TimeStepMode::Fixed`]); a step that would
 /// need more is split into this many and counted in [`FrameStats::cfl_clamped`].

@@ -35,8 +35,7 @@ pub(crate) struct Params {
     pub effects: [f32; 4],
     /// Cohesion kernel 32/(π h⁹) and h⁶/64, adhesion kernel 0.007/h^3.25, λ.
     pub effect_kernels: [f32; 4],
-    /// XSPH ε V (0: off), the parts the explicit viscous terms run in this step
-    /// (`sph::effects::viscous_substeps`), unused ×2.
+    /// XSPH ε V (0: off), unused ×3.
     pub xsph: [f32; 4],
 }
 

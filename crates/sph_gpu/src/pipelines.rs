@@ -62,8 +62,6 @@ passes! {
     WcsphPressure => "wcsph_pressure",
     SurfaceNormals => "surface_normals",
     NonPressure => "non_pressure",
-    NonPressureOther => "non_pressure_other",
-    ViscousPart => "viscous_part",
     LimitSeparation => "limit_separation",
     Integrate => "integrate",
     FinishSpeed => "finish_speed",

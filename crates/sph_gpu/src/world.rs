@@ -9,14 +9,14 @@ use crate::params::{MAX_KILL_VOLUMES, Params, slot};
 use crate::pipelines::{Pass, Pipelines, SCAN_BLOCK, groups};
 use glam::Vec3;
 use sph::boundary::{Boundaries, BoundaryId, BoundarySet};
-use sph::effects::{EffectSpec, MAX_VISCOUS_SUBSTEPS, surface_tension, viscous_substeps};
+use sph::effects::{EffectSpec, surface_tension};
 use sph::emitter::{EmitterState, KillVolume};
 use sph::guards::StepGuards;
 use sph::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use sph::scene::Scene;
 use sph::settings::{SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel};
 use sph::stats::{FrameStats, SOFT_MACH, StepStats};
-use sph::world::{FIXED_SPLIT_CFL, FluidWorld, MAX_FIXED_SPLIT, StepLimits, VISCOUS_NUMBER};
+use sph::world::{FluidWorld, MAX_FIXED_SPLIT, StepLimits, VISCOUS_NUMBER};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::time::Instant;
@@ -657,20 +657,8 @@ impl GpuWorld {
         let acoustic = self
             .sound_speed()
             .map_or(f32::INFINITY, |c| cfl * d / c.max(1.0e-6));
-        // the explicit viscous terms, in up to MAX_VISCOUS_SUBSTEPS parts of a step
-        let viscous = self.viscous_part_limit() * MAX_VISCOUS_SUBSTEPS as f32;
-        StepLimits {
-            advective: cfl * d / v.max(1.0e-6),
-            acoustic,
-            viscous,
-        }
-    }
-
-    /// The bound of the explicit viscous terms, as [`FluidWorld::viscous_part_limit`]: ν of
-    /// the viscosity in force (the settings' or a standard viscosity effect's) and the
-    /// boundary friction's ν_b (s).
-    pub fn viscous_part_limit(&self) -> f32 {
-        let d = self.settings.spacing();
+        // ν of the viscosity in force (the settings' or a standard viscosity effect's) and
+        // the boundary friction's ν_b, both explicit
         let nu = self.params.step[2] / (10.0 * self.params.kern[2]);
         let nu_b = self.params.effects[3] / 10.0;
         let bound = |nu: f32| {
@@ -680,7 +668,12 @@ impl GpuWorld {
                 f32::INFINITY
             }
         };
-        bound(nu).min(bound(nu_b))
+        let viscous = bound(nu).min(bound(nu_b));
+        StepLimits {
+            advective: cfl * d / v.max(1.0e-6),
+            acoustic,
+            viscous,
+        }
     }
 
     fn sound_speed(&self) -> Option<f32> {
@@ -716,10 +709,7 @@ impl GpuWorld {
                         self.fixed_remainder = 0.0;
                         break;
                     }
-                    let limits = StepLimits {
-                        advective: self.step_limits(FIXED_SPLIT_CFL).advective,
-                        ..self.step_limits(1.0)
-                    };
+                    let limits = self.step_limits(1.0);
                     let limit = limits.min();
                     let parts = if dt > limit {
                         frame.fixed_step_splits += 1;
@@ -811,9 +801,6 @@ impl GpuWorld {
         }
         self.params.counts[0] = n;
         self.params.step[0] = dt;
-        let viscous_parts = viscous_substeps(dt, self.viscous_part_limit());
-        self.params.xsph[1] = viscous_parts as f32;
-        stats.viscous_substeps = viscous_parts;
         self.ctx
             .queue()
             .write_buffer(&self.buffers.params, 0, bytemuck::bytes_of(&self.params));
@@ -861,7 +848,7 @@ impl GpuWorld {
                     }
                 }
                 t_neighbors = Instant::now();
-                self.non_pressure(&mut enc, g, viscous_parts);
+                self.non_pressure(&mut enc, g);
                 let b = &self.buffers;
                 enc.copy_buffer_to_buffer(&b.vtmp, 0, &b.vel, 0, 16 * n64);
                 if warm_start {
@@ -871,7 +858,7 @@ impl GpuWorld {
             }
             GpuSolver::Wcsph { .. } => {
                 t_neighbors = Instant::now();
-                self.non_pressure(&mut enc, g, viscous_parts);
+                self.non_pressure(&mut enc, g);
                 let b = &self.buffers;
                 enc.copy_buffer_to_buffer(&b.vtmp, 0, &b.vel, 0, 16 * n64);
                 self.dispatch(&mut enc, &[(Pass::WcsphPressure, g), (Pass::ApplyStart, g)]);
@@ -1037,28 +1024,11 @@ impl GpuWorld {
     /// Encodes the non-pressure forces into `vtmp`: the surface normals first if surface
     /// tension is on (the CPU's effect computes them before its forces), then gravity, the
     /// viscosity and the effects in one pass.
-    ///
-    /// With `viscous_parts` > 1 the explicit viscous terms run after the others, in that many
-    /// parts of the step (as the CPU's effects do), each part's velocities copied back into
-    /// `vel` for the next.
-    fn non_pressure(&self, enc: &mut wgpu::CommandEncoder, g: u32, viscous_parts: u32) {
-        let first = if viscous_parts > 1 {
-            Pass::NonPressureOther
-        } else {
-            Pass::NonPressure
-        };
+    fn non_pressure(&self, enc: &mut wgpu::CommandEncoder, g: u32) {
         if self.params.effects[0] > 0.0 {
-            self.dispatch(enc, &[(Pass::SurfaceNormals, g), (first, g)]);
+            self.dispatch(enc, &[(Pass::SurfaceNormals, g), (Pass::NonPressure, g)]);
         } else {
-            self.dispatch(enc, &[(first, g)]);
-        }
-        if viscous_parts > 1 {
-            let bytes = 16 * self.n as u64;
-            let b = &self.buffers;
-            for _ in 0..viscous_parts {
-                enc.copy_buffer_to_buffer(&b.vtmp, 0, &b.vel, 0, bytes);
-                self.dispatch(enc, &[(Pass::ViscousPart, g)]);
-            }
+            self.dispatch(enc, &[(Pass::NonPressure, g)]);
         }
     }
 

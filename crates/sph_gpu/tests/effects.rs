@@ -59,11 +59,6 @@ fn effect_accelerations(
     gpu_without.step(dt).expect("GPU step");
     with.step(dt);
     without.step(dt);
-    assert_eq!(
-        gpu_with.last_stats().viscous_substeps,
-        with.last_stats().viscous_substeps,
-        "viscous parts"
-    );
     let diff = |a: HashMap<u32, Vec3>, b: HashMap<u32, Vec3>| {
         a.iter()
             .map(|(id, v)| (*id, (*v - b[id]) / dt))
@@ -113,29 +108,16 @@ fn effect_accelerations_match_the_cpu_particle_by_particle() {
     let xsph = EffectSpec::Xsph { factor: 0.05 };
     let mut everything = EffectSpec::GAME_WATER.to_vec();
     everything.push(xsph);
-    // game water's viscous bound is 2.5 ms at r = 2.5 mm: 6 ms runs its viscosity and
-    // friction in three parts on both backends
-    let cases: [(&str, &FluidWorld, Vec<EffectSpec>, f32); 7] = [
-        ("surface tension", &block, vec![tension], 0.001),
-        ("adhesion", &block, vec![adhesion], 0.001),
-        ("boundary friction", &block, vec![friction], 0.001),
-        ("XSPH", &block, vec![xsph], 0.001),
-        ("game water", &block, EffectSpec::GAME_WATER.to_vec(), 0.001),
-        (
-            "game water and XSPH, grid walk",
-            &clumped,
-            everything.clone(),
-            0.001,
-        ),
-        (
-            "game water and XSPH, viscous terms in 3 parts",
-            &block,
-            everything,
-            0.006,
-        ),
+    let cases: [(&str, &FluidWorld, Vec<EffectSpec>); 6] = [
+        ("surface tension", &block, vec![tension]),
+        ("adhesion", &block, vec![adhesion]),
+        ("boundary friction", &block, vec![friction]),
+        ("XSPH", &block, vec![xsph]),
+        ("game water", &block, EffectSpec::GAME_WATER.to_vec()),
+        ("game water and XSPH, grid walk", &clumped, everything),
     ];
-    for (name, world, effects, dt) in cases {
-        let (gpu, cpu) = effect_accelerations(&ctx, world, &effects, dt);
+    for (name, world, effects) in cases {
+        let (gpu, cpu) = effect_accelerations(&ctx, world, &effects, 0.001);
         assert_eq!(gpu.len(), world.len(), "{name}: no particle lost");
         let (mut diff2, mut ref2, mut worst, mut largest) = (0.0f64, 0.0f64, 0.0f32, 0.0f32);
         let (mut total, mut acting) = (Vec3::ZERO, 0);

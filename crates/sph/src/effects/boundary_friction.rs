@@ -6,9 +6,8 @@
 //! standard viscosity with the boundary particle's mass ρ0 Ψ_b in place of a fluid neighbour's
 //! (SPlisHSPlasH's boundary viscosity):
 //! a_i = 2(d+2) ν_b Σ_b (Ψ_b/ρ̂_i) ((v_i − v_b)·x_ib)/(|x_ib|² + 0.01h²) ∇W_ib, d = 3, with the
-//! boundary particles' velocities v_b (moving walls drag the fluid along). It is explicit and
-//! bounded by [`VISCOUS_NUMBER`] · (2r)² / ν_b, and runs in parts of a step like explicit
-//! viscosity (see [`viscous_substeps`](super::viscous_substeps)).
+//! boundary particles' velocities v_b (moving walls drag the fluid along). It is explicit:
+//! steps are bounded by [`VISCOUS_NUMBER`] · (2r)² / ν_b like explicit viscosity.
 
 use super::{Effect, EffectContext, EffectKind};
 use crate::kernel::Kernel;

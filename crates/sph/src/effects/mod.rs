@@ -2,21 +2,19 @@
 //!
 //! | effect | module | kind | source |
 //! | --- | --- | --- | --- |
-//! | explicit viscosity (standard, Müller 2003 Laplacian) | [`viscosity`] | acceleration, step bound (in parts, [`viscous_substeps`]) | Monaghan 2005; Müller et al. 2003 eq. 14 |
+//! | explicit viscosity (standard, Müller 2003 Laplacian) | [`viscosity`] | acceleration, step bound | Monaghan 2005; Müller et al. 2003 eq. 14 |
 //! | implicit viscosity | [`implicit_viscosity`] | velocity solve, no step bound | Weiler et al. 2018 |
 //! | XSPH velocity smoothing | [`xsph`] | acceleration | Monaghan 1989 |
 //! | surface tension and adhesion | [`surface_tension`] | acceleration | Akinci, Akinci & Teschner 2013 |
 //! | vorticity confinement | [`vorticity`] | acceleration | Fedkiw et al. 2001; Macklin & Müller 2013 |
-//! | boundary friction | [`boundary_friction`] | acceleration, step bound (in parts) | Akinci et al. 2012 |
+//! | boundary friction | [`boundary_friction`] | acceleration, step bound | Akinci et al. 2012 |
 //!
 //! A scene declares effects with [`EffectSpec`] (`Scene::effects`), a program with
 //! [`FluidWorld::add_effect`](crate::world::FluidWorld::add_effect). Each effect is one type
 //! implementing [`Effect`]; the world keeps the declared ones in a list and, in each step,
 //! after the divergence solve: fills the accelerations with gravity, lets every acceleration
 //! effect add to them, applies them to the velocities, then runs the velocity effects
-//! (implicit solves), then the pressure solve. A step longer than the explicit viscous terms'
-//! bound (explicit viscosity and boundary friction, [`EffectKind::is_explicit_viscous`])
-//! applies those after the others, in [`viscous_substeps`] parts of the step.
+//! (implicit solves), then the pressure solve.
 //!
 //! **What is not declared costs nothing.** An effect's buffers are part of the effect: they
 //! exist only once it is added (and are sized at its first step), and are freed when it is
@@ -108,14 +106,6 @@ impl EffectKind {
     /// and one that is declared replaces the settings' viscosity).
     pub fn is_bulk_viscosity(self) -> bool {
         matches!(self, EffectKind::Viscosity | EffectKind::ImplicitViscosity)
-    }
-
-    /// True for the explicit viscous terms, linear in the velocities and bounded by
-    /// [`VISCOUS_NUMBER`](crate::world::VISCOUS_NUMBER) · (2r)²/ν: explicit viscosity and
-    /// boundary friction. A step longer than their bound applies them in
-    /// [`viscous_substeps`] parts (see [`MAX_VISCOUS_SUBSTEPS`]).
-    pub fn is_explicit_viscous(self) -> bool {
-        matches!(self, EffectKind::Viscosity | EffectKind::BoundaryFriction)
     }
 }
 
@@ -363,24 +353,7 @@ impl Effects {
 
     /// Smallest step bound of the explicit effects and custom forces (s), infinite if none.
     pub fn step_limit(&self, spacing: f32) -> f32 {
-        self.viscous_step_limit(spacing)
-            .min(self.custom_step_limit(spacing))
-    }
-
-    /// Smallest step bound of the explicit viscous effects (explicit viscosity and boundary
-    /// friction), the ones a step may take in [`viscous_substeps`] (s); infinite if none.
-    pub fn viscous_step_limit(&self, spacing: f32) -> f32 {
         self.running()
-            .filter(|e| e.kind().is_explicit_viscous())
-            .map(|e| e.step_limit(spacing))
-            .fold(f32::INFINITY, f32::min)
-    }
-
-    /// Smallest step bound of the other explicit effects and the custom forces (s), which
-    /// bound the step itself; infinite if none.
-    pub fn custom_step_limit(&self, spacing: f32) -> f32 {
-        self.running()
-            .filter(|e| !e.kind().is_explicit_viscous())
             .map(|e| e.step_limit(spacing))
             .chain(self.custom.iter().map(|c| c.step_limit(spacing)))
             .fold(f32::INFINITY, f32::min)
@@ -424,34 +397,15 @@ impl Effects {
 
     /// Runs the non-pressure part of a step: gravity, `base` (the settings' viscosity, if it
     /// is in force) and every effect. `acceleration` is scratch. Times go to `stats.times`.
-    ///
-    /// With `viscous_parts` > 1 (see [`viscous_substeps`]) the explicit viscous terms
-    /// ([`EffectKind::is_explicit_viscous`] and `base`) are applied after the other
-    /// accelerations, in that many parts of dt / `viscous_parts`, each from the velocities the
-    /// part before left (operator splitting: every part stays within the terms' step bound).
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn run<K: Kernel>(
         &mut self,
         ctx: &EffectContext<'_, K>,
         base: Option<ExplicitViscosity>,
         gravity: Vec3,
-        viscous_parts: u32,
         velocity: &mut [Vec3],
         acceleration: &mut [Vec3],
         stats: &mut StepStats,
     ) {
-        if viscous_parts > 1 {
-            self.run_split(
-                ctx,
-                base,
-                gravity,
-                viscous_parts,
-                velocity,
-                acceleration,
-                stats,
-            );
-            return;
-        }
         let dt = ctx.dt;
         let accelerating =
             base.is_some() || self.running().any(Effect::accelerates) || !self.custom.is_empty();
@@ -470,8 +424,29 @@ impl Effects {
                 e.accelerate(ctx, velocity, acceleration);
                 stats.times.effect_ms[e.kind().index()] += ms_since(t);
             }
-            self.run_custom(ctx, velocity, acceleration, stats);
-            add_scaled(velocity, acceleration, dt);
+            if !self.custom.is_empty() {
+                let state = custom::ForceState {
+                    dt,
+                    rest_density: ctx.rest_density,
+                    volume: ctx.volume,
+                    position: ctx.position,
+                    velocity,
+                    density: ctx.density,
+                    neighbors: ctx.neighbors,
+                    boundary: ctx.boundary,
+                };
+                for c in &mut self.custom {
+                    let t = Instant::now();
+                    c.accelerate(&state, acceleration);
+                    c.last_ms = ms_since(t);
+                    stats.times.custom_ms += c.last_ms;
+                }
+            }
+            velocity
+                .par_iter_mut()
+                .with_min_len(1024)
+                .zip(acceleration.par_iter())
+                .for_each(|(v, a)| *v += *a * dt);
         } else {
             let dv = gravity * dt;
             velocity
@@ -479,45 +454,6 @@ impl Effects {
                 .with_min_len(1024)
                 .for_each(|v| *v += dv);
         }
-        self.correct(ctx, velocity, stats);
-    }
-
-    /// Adds the custom forces' accelerations (timed under their names).
-    fn run_custom<K: Kernel>(
-        &mut self,
-        ctx: &EffectContext<'_, K>,
-        velocity: &[Vec3],
-        acceleration: &mut [Vec3],
-        stats: &mut StepStats,
-    ) {
-        if self.custom.is_empty() {
-            return;
-        }
-        let state = custom::ForceState {
-            dt: ctx.dt,
-            rest_density: ctx.rest_density,
-            volume: ctx.volume,
-            position: ctx.position,
-            velocity,
-            density: ctx.density,
-            neighbors: ctx.neighbors,
-            boundary: ctx.boundary,
-        };
-        for c in &mut self.custom {
-            let t = Instant::now();
-            c.accelerate(&state, acceleration);
-            c.last_ms = ms_since(t);
-            stats.times.custom_ms += c.last_ms;
-        }
-    }
-
-    /// Runs the velocity effects (implicit solves).
-    fn correct<K: Kernel>(
-        &mut self,
-        ctx: &EffectContext<'_, K>,
-        velocity: &mut [Vec3],
-        stats: &mut StepStats,
-    ) {
         for (_, e) in self
             .running
             .iter_mut()
@@ -528,89 +464,6 @@ impl Effects {
             stats.times.effect_ms[e.kind().index()] += ms_since(t);
         }
     }
-}
-
-impl Effects {
-    /// [`Effects::run`] with the explicit viscous terms in `parts` parts.
-    #[allow(clippy::too_many_arguments)]
-    fn run_split<K: Kernel>(
-        &mut self,
-        ctx: &EffectContext<'_, K>,
-        base: Option<ExplicitViscosity>,
-        gravity: Vec3,
-        parts: u32,
-        velocity: &mut [Vec3],
-        acceleration: &mut [Vec3],
-        stats: &mut StepStats,
-    ) {
-        let dt = ctx.dt;
-        // gravity, the other accelerations and the custom forces, from the step's velocities
-        acceleration
-            .par_iter_mut()
-            .with_min_len(1024)
-            .for_each(|a| *a = gravity);
-        for (_, e) in self
-            .running
-            .iter_mut()
-            .filter(|(_, e)| e.accelerates() && !e.kind().is_explicit_viscous())
-        {
-            let t = Instant::now();
-            e.accelerate(ctx, velocity, acceleration);
-            stats.times.effect_ms[e.kind().index()] += ms_since(t);
-        }
-        self.run_custom(ctx, velocity, acceleration, stats);
-        add_scaled(velocity, acceleration, dt);
-        // the viscous terms in parts, each from the velocities the last one left
-        let part = dt / parts as f32;
-        for _ in 0..parts {
-            acceleration
-                .par_iter_mut()
-                .with_min_len(1024)
-                .for_each(|a| *a = Vec3::ZERO);
-            if let Some(mut b) = base {
-                let t = Instant::now();
-                b.accelerate(ctx, velocity, acceleration);
-                stats.times.effect_ms[EffectKind::Viscosity.index()] += ms_since(t);
-            }
-            for (_, e) in self
-                .running
-                .iter_mut()
-                .filter(|(_, e)| e.accelerates() && e.kind().is_explicit_viscous())
-            {
-                let t = Instant::now();
-                e.accelerate(ctx, velocity, acceleration);
-                stats.times.effect_ms[e.kind().index()] += ms_since(t);
-            }
-            add_scaled(velocity, acceleration, part);
-        }
-        self.correct(ctx, velocity, stats);
-    }
-}
-
-/// Most parts [`viscous_substeps`] splits a step's explicit viscous terms into: a step may be
-/// this many times their bound [`VISCOUS_NUMBER`](crate::world::VISCOUS_NUMBER) · (2r)²/ν
-/// (see [`StepLimits::viscous`](crate::world::StepLimits::viscous)).
-pub const MAX_VISCOUS_SUBSTEPS: u32 = 4;
-
-/// Parts a step of `dt` applies the explicit viscous terms in, given their bound `limit` (s):
-/// the fewest that keep each part within it, at most [`MAX_VISCOUS_SUBSTEPS`] (1 for an
-/// infinite bound).
-pub fn viscous_substeps(dt: f32, limit: f32) -> u32 {
-    if !(limit.is_finite() && limit > 0.0) || dt <= limit {
-        return 1;
-    }
-    // a step at the bound itself (up to rounding) is one part
-    ((dt / limit) * (1.0 - 1.0e-5))
-        .ceil()
-        .clamp(1.0, MAX_VISCOUS_SUBSTEPS as f32) as u32
-}
-
-fn add_scaled(velocity: &mut [Vec3], acceleration: &[Vec3], dt: f32) {
-    velocity
-        .par_iter_mut()
-        .with_min_len(1024)
-        .zip(acceleration.par_iter())
-        .for_each(|(v, a)| *v += *a * dt);
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -626,40 +479,4 @@ pub(crate) fn sized<T: Clone + Default>(buffer: &mut Vec<T>, n: usize) -> &mut [
 /// Bytes of a buffer's capacity.
 pub(crate) fn bytes_of<T>(buffer: &Vec<T>) -> usize {
     buffer.capacity() * std::mem::size_of::<T>()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn viscous_parts_are_the_fewest_within_the_bound_up_to_the_most() {
-        assert_eq!(viscous_substeps(1.0e-3, f32::INFINITY), 1);
-        assert_eq!(viscous_substeps(1.0e-3, 2.0e-3), 1);
-        // a step at the bound, up to rounding, is one part
-        assert_eq!(viscous_substeps(2.0e-3 * (1.0 + 1.0e-6), 2.0e-3), 1);
-        assert_eq!(viscous_substeps(2.1e-3, 2.0e-3), 2);
-        assert_eq!(viscous_substeps(7.0e-3, 2.0e-3), 4);
-        assert_eq!(viscous_substeps(1.0, 2.0e-3), MAX_VISCOUS_SUBSTEPS);
-        assert_eq!(viscous_substeps(1.0e-3, 0.0), 1);
-    }
-
-    #[test]
-    fn only_explicit_viscosity_and_friction_run_in_parts() {
-        let parted: Vec<_> = EffectKind::ALL
-            .into_iter()
-            .filter(|k| k.is_explicit_viscous())
-            .collect();
-        assert_eq!(
-            parted,
-            [EffectKind::Viscosity, EffectKind::BoundaryFriction]
-        );
-        let mut effects = Effects::default();
-        effects.set(EffectSpec::GAME_WATER.to_vec()).unwrap();
-        let d = 0.005;
-        let bound = crate::world::VISCOUS_NUMBER * d * d / 1.0e-3;
-        assert!((effects.viscous_step_limit(d) - bound).abs() < 1.0e-9);
-        assert!(effects.custom_step_limit(d).is_infinite());
-        assert_eq!(effects.step_limit(d), effects.viscous_step_limit(d));
-    }
 }

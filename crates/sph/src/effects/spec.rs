@@ -42,9 +42,8 @@ fn default_max_iterations() -> u32 {
 #[serde(deny_unknown_fields)]
 pub enum EffectSpec {
     /// Explicit viscosity: the standard SPH form or the report's Müller 2003 Laplacian form
-    /// (see [`super::viscosity`]). It runs in parts of at most
-    /// [`VISCOUS_NUMBER`](crate::world::VISCOUS_NUMBER) · (2r)² / ν, and a step in at most
-    /// [`MAX_VISCOUS_SUBSTEPS`](super::MAX_VISCOUS_SUBSTEPS) parts.
+    /// (see [`super::viscosity`]). Its step is bounded by
+    /// [`VISCOUS_NUMBER`](crate::world::VISCOUS_NUMBER) · (2r)² / ν.
     Viscosity {
         /// `Standard` or `MullerLaplacian` (`None` is refused: declare no effect instead).
         model: ViscosityModel,
@@ -113,9 +112,9 @@ fn non_negative(value: f32, field: &str, max: f32) -> Result<(), ValidationError
 impl EffectSpec {
     /// Water at game scale: what the Bevy plugin declares when a game declares nothing, so that
     /// poured water holds together, pools and wets what it touches instead of breaking into
-    /// beads that slide away. Explicit viscosity ν = 10⁻³ m²/s (its bound
-    /// 0.1 (2r)²/ν is 2.5 ms at r = 2.5 mm and 58 ms at r = 12 mm; a longer step applies it in
-    /// parts, see [`super::viscous_substeps`]), water's surface tension σ = 0.0728 N/m with adhesion 0.5 (Akinci et al. 2013),
+    /// beads that slide away. Explicit viscosity ν = 10⁻³ m²/s (its step bound
+    /// 0.1 (2r)²/ν is 2.5 ms at r = 2.5 mm and 58 ms at r = 12 mm, above the CFL step of a
+    /// pour), water's surface tension σ = 0.0728 N/m with adhesion 0.5 (Akinci et al. 2013),
     /// and wall friction ν_b = ν (the same step bound). A scene trims it by declaring its own
     /// list; the measured cost is in `docs/effects.md` ("game water").
     pub const GAME_WATER: [EffectSpec; 3] = [

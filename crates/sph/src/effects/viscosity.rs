@@ -6,12 +6,8 @@
 //! - **MullerLaplacian** (Müller, Charypar & Gross 2003, eq. 14, the report's eq. 9):
 //!   a_i = (ν/ρ̂_i) Σ_j V (v_j − v_i)/ρ̂_j ∇²W(r_ij), divided by ρ_i to give an acceleration.
 //!
-//! Both are explicit: applied over more than [`VISCOUS_NUMBER`] · (2r)² / ν at once they blow
-//! up. A step longer than that applies them in [`viscous_substeps`](super::viscous_substeps)
-//! parts from the step's neighbour lists (each part from the velocities the last one left), at
-//! most [`MAX_VISCOUS_SUBSTEPS`](super::MAX_VISCOUS_SUBSTEPS), and
-//! [`FluidWorld::step_limits`](crate::world::FluidWorld::step_limits) keeps steps within that
-//! many bounds.
+//! Both are explicit: a step longer than [`VISCOUS_NUMBER`] · (2r)² / ν blows up, and
+//! [`FluidWorld::step_limits`](crate::world::FluidWorld::step_limits) keeps steps below it.
 
 use super::{Effect, EffectContext, EffectKind};
 use crate::kernel::Kernel;

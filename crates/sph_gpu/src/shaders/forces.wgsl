@@ -7,27 +7,7 @@
 // XSPH (`effects.wgsl`), each sum scaled as the CPU scales it.
 @compute @workgroup_size(256)
 fn non_pressure(@builtin(global_invocation_id) gid: vec3<u32>) {
-    non_pressure_update(gid.x, ALL_TERMS);
-}
-
-// A step beyond the explicit viscous terms' bound (the CPU's `Effects::run` in parts):
-// vtmp = v + dt (g + the other effects) first, then `P.xsph.y` times
-// vtmp = v + (dt / P.xsph.y) (a_visc + a_friction), each from the velocities the last left.
-@compute @workgroup_size(256)
-fn non_pressure_other(@builtin(global_invocation_id) gid: vec3<u32>) {
-    non_pressure_update(gid.x, OTHER_TERMS);
-}
-
-@compute @workgroup_size(256)
-fn viscous_part(@builtin(global_invocation_id) gid: vec3<u32>) {
-    non_pressure_update(gid.x, VISCOUS_TERMS);
-}
-
-const ALL_TERMS: u32 = 0u;
-const OTHER_TERMS: u32 = 1u;
-const VISCOUS_TERMS: u32 = 2u;
-
-fn non_pressure_update(i: u32, terms: u32) {
+    let i = gid.x;
     if (i >= live()) {
         return;
     }
@@ -39,32 +19,23 @@ fn non_pressure_update(i: u32, terms: u32) {
     let rho_i = fields[i].x;
     let me = Own(pos[i].xyz, vi4.xyz, rho_i, n_i);
     let t = non_pressure_terms(i, me);
-    let other = terms != VISCOUS_TERMS;
-    let viscous = terms != OTHER_TERMS;
-    var acc = vec3<f32>(0.0);
-    if (other) {
-        acc = P.gravity.xyz;
-    }
-    if (viscous && P.step.z > 0.0) {
+    var acc = P.gravity.xyz;
+    if (P.step.z > 0.0) {
         acc = acc + t.viscosity * P.step.z;
     }
-    if (other && tension_on()) {
+    if (tension_on()) {
         acc = acc - t.tension * P.effects.x;
     }
-    if (other && adhesion_on()) {
+    if (adhesion_on()) {
         acc = acc - t.adhesion * P.effects.y;
     }
-    if (viscous && friction_on()) {
+    if (friction_on()) {
         acc = acc + t.friction * (P.effects.w / rho_i);
     }
-    if (other && xsph_on()) {
+    if (xsph_on()) {
         acc = acc + t.xsph * (P.xsph.x / dt());
     }
-    var step = dt();
-    if (terms == VISCOUS_TERMS) {
-        step = dt() / P.xsph.y;
-    }
-    vtmp[i] = vec4<f32>(me.v + acc * step, vi4.w);
+    vtmp[i] = vec4<f32>(me.v + acc * dt(), vi4.w);
 }
 
 // The separation-speed guard: a velocity the solve made faster than both the limit and the
