@@ -96,3 +96,48 @@ fn cfl_steps_respect_the_viscous_bound_and_report_it() {
         "{substeps} substeps in 1 s"
     );
 }
+
+/// Fixed steps of 0.1 s on a block thrown across a tank with no explicit viscosity, so that
+/// no viscous bound splits them: the guard alone keeps the parts short enough that DFSPH loses
+/// no particle through the single-layer walls (`docs/deep_water.md`, section 3.5).
+#[test]
+fn fixed_steps_far_beyond_the_cfl_bound_keep_every_particle_without_viscosity() {
+    let r = 0.01;
+    let d = 2.0 * r;
+    let size = Vec3::new(0.3, 0.3, 0.14);
+    let settings = SimulationSettings {
+        particle_radius: r,
+        viscosity: sph::settings::ViscosityModel::None,
+        solver: SolverSettings::dfsph(0.05),
+        time_step: TimeStepMode::Fixed { dt: 0.1 },
+        ..Default::default()
+    };
+    let mut world = FluidWorld::new(settings).expect("valid settings");
+    let walls = sph::sampling::box_container(Vec3::ZERO, size, d, 1).expect("tank");
+    world.add_boundary(BoundarySet::new(
+        "tank",
+        BoundaryMotion::Static,
+        walls,
+        Pose::default(),
+    ));
+    let block = lattice(Vec3::splat(2.0 * d), [6, 6, 4], d);
+    let n = world.add_particles(block.into_iter().map(|p| (p, Vec3::new(1.0, 0.0, 0.0))));
+    assert!(world.step_limits(1.0).viscous.is_infinite());
+    let (mut splits, mut substeps, mut largest) = (0, 0, 0.0f32);
+    for _ in 0..10 {
+        let f = world.advance(0.1);
+        splits += f.fixed_step_splits;
+        substeps += f.substeps;
+        largest = largest.max(f.dt_max);
+        assert_eq!(f.non_finite, 0);
+    }
+    eprintln!("{splits} splits, {substeps} substeps, largest {largest:.2e} s");
+    assert_eq!(splits, 10, "every fixed step was split");
+    assert_eq!(world.len(), n, "no particle left the domain");
+    let outside = world
+        .positions()
+        .iter()
+        .filter(|p| p.cmplt(Vec3::ZERO).any() || p.cmpgt(size).any())
+        .count();
+    assert_eq!(outside, 0, "{outside} particles went through a wall");
+}

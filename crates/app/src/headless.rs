@@ -30,7 +30,8 @@ pub const LOAD_TIMEOUT_S: f64 = 60.0;
 pub struct GuardCounts {
     /// Substeps the CFL condition wanted below `dt_min`, and fixed steps split past the cap.
     pub cfl_clamped: u32,
-    /// Fixed steps split because a particle would have moved more than its diameter.
+    /// Fixed steps split because a particle would have moved more than half its diameter (or
+    /// for the other bounds of `FrameStats::fixed_step_splits`).
     pub fixed_step_splits: u32,
     /// Substeps shortened by the explicit-viscosity bound.
     pub viscosity_limited: u32,

@@ -346,9 +346,10 @@ pub enum ViscosityModel {
 #[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum TimeStepMode {
-    /// Every substep has this size (s). If a particle would move more than its diameter in a
-    /// step, or the step is beyond the explicit-viscosity bound, the step is split, and the
-    /// split is reported.
+    /// Every substep has this size (s). If a particle would move more than half its diameter
+    /// in a step ([`FIXED_SPLIT_CFL`](crate::world::FIXED_SPLIT_CFL)), a compressible solver's
+    /// sound more than one, or the step is beyond the explicit-viscosity bound, the step is
+    /// split, and the split is reported.
     Fixed {
         /// Step size (s).
         dt: f32,

@@ -139,7 +139,9 @@ pub struct FrameStats {
     /// fixed steps that needed more than [`crate::world::MAX_FIXED_SPLIT`] parts (split into that many, each
     /// still beyond the bound): substeps taken larger than the stability bounds allow.
     pub cfl_clamped: u32,
-    /// Fixed steps that were split because a particle would have moved more than its diameter.
+    /// Fixed steps that were split because a particle would have moved more than half its
+    /// diameter ([`crate::world::FIXED_SPLIT_CFL`]), the sound of a compressible solver more
+    /// than one, or the step was beyond the explicit-viscosity bound.
     pub fixed_step_splits: u32,
     /// Substeps made smaller than `dt_max` (CFL mode) or split (fixed mode) because of the
     /// explicit-viscosity bound (see [`crate::world::StepLimits`]).

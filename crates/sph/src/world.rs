@@ -293,6 +293,15 @@ impl FluidWorld {
         }
     }
 
+    /// The bounds that split a fixed step: [`FluidWorld::step_limits`] with the advective
+    /// bound at Courant number [`FIXED_SPLIT_CFL`] and the acoustic one at 1.
+    pub fn fixed_split_limits(&self) -> StepLimits {
+        StepLimits {
+            advective: self.step_limits(FIXED_SPLIT_CFL).advective,
+            ..self.step_limits(1.0)
+        }
+    }
+
     /// Largest step the stability bounds allow with Courant number `cfl`: the smallest of
     /// [`StepLimits`].
     pub fn cfl_limit(&self, cfl: f32) -> f32 {
@@ -403,9 +412,9 @@ impl FluidWorld {
                         self.fixed_remainder = 0.0;
                         break;
                     }
-                    // guard: never move a particle more than its diameter in one substep,
-                    // nor take a step the explicit viscosity cannot stand
-                    let limits = self.step_limits(1.0);
+                    // guard: never move a particle more than half its diameter in one
+                    // substep, nor take a step the explicit viscosity cannot stand
+                    let limits = self.fixed_split_limits();
                     let limit = limits.min();
                     let parts = if dt > limit {
                         frame.fixed_step_splits += 1;
@@ -743,6 +752,13 @@ impl StepLimits {
         self.advective.min(self.acoustic).min(self.viscous)
     }
 }
+
+/// Courant number of the guard that splits fixed steps ([`TimeStepMode::Fixed`]): no particle
+/// moves more than this many diameters in a part (the compressible solvers' sound crosses at
+/// most one). At one diameter DFSPH threw 14 of 144 particles through a single-layer wall in
+/// fixed 0.1 s steps without viscosity (`tests/tests/step_limits.rs`); it loses particles in
+/// impacts from Courant 0.7 on (`docs/deep_water.md`, section 1).
+pub const FIXED_SPLIT_CFL: f32 = 0.5;
 
 /// Most parts a fixed step is split into (see [`TimeStepMode::Fixed`]); a step that would
 /// need more is split into this many and counted in [`FrameStats::cfl_clamped`].

@@ -16,7 +16,7 @@ use sph::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use sph::scene::Scene;
 use sph::settings::{SimulationSettings, SolverSettings, TimeStepMode, ViscosityModel};
 use sph::stats::{FrameStats, SOFT_MACH, StepStats};
-use sph::world::{FluidWorld, MAX_FIXED_SPLIT, StepLimits, VISCOUS_NUMBER};
+use sph::world::{FIXED_SPLIT_CFL, FluidWorld, MAX_FIXED_SPLIT, StepLimits, VISCOUS_NUMBER};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::time::Instant;
@@ -709,7 +709,10 @@ impl GpuWorld {
                         self.fixed_remainder = 0.0;
                         break;
                     }
-                    let limits = self.step_limits(1.0);
+                    let limits = StepLimits {
+                        advective: self.step_limits(FIXED_SPLIT_CFL).advective,
+                        ..self.step_limits(1.0)
+                    };
                     let limit = limits.min();
                     let parts = if dt > limit {
                         frame.fixed_step_splits += 1;
