@@ -179,7 +179,8 @@
 //!
 //! Fixed steps are split into substeps. [`TimeStepMode::Cfl`] (the default) takes the largest
 //! substep the stability bounds allow, clamped to `dt_min..=dt_max`; [`TimeStepMode::Fixed`]
-//! substeps are split when they exceed them. The bounds
+//! substeps are split when they exceed them (at `cfl` = 0.5 for the fastest speed,
+//! `sph::world::FIXED_SPLIT_CFL`, and 1 for the speed of sound). The bounds
 //! ([`StepLimits`](crate::core::world::StepLimits)) are CFL, `cfl` · 2r over the fastest speed
 //! (and over the speed of sound for WCSPH), and explicit viscosity, dt ≤ 0.1 (2r)²/ν;
 //! [`FrameStats::viscosity_limited`] counts the substeps the latter shrank. At millimetre
