@@ -676,6 +676,14 @@ impl GpuWorld {
         }
     }
 
+    /// The bounds that split a fixed step, as [`FluidWorld::fixed_split_limits`].
+    pub fn fixed_split_limits(&self) -> StepLimits {
+        StepLimits {
+            advective: self.step_limits(FIXED_SPLIT_CFL).advective,
+            ..self.step_limits(1.0)
+        }
+    }
+
     fn sound_speed(&self) -> Option<f32> {
         match self.solver {
             GpuSolver::Wcsph {
@@ -709,10 +717,7 @@ impl GpuWorld {
                         self.fixed_remainder = 0.0;
                         break;
                     }
-                    let limits = StepLimits {
-                        advective: self.step_limits(FIXED_SPLIT_CFL).advective,
-                        ..self.step_limits(1.0)
-                    };
+                    let limits = self.fixed_split_limits();
                     let limit = limits.min();
                     let parts = if dt > limit {
                         frame.fixed_step_splits += 1;

@@ -55,6 +55,15 @@ fn effect_accelerations(
         g == c || (g / c - 1.0).abs() < 1.0e-6,
         "viscous step bound GPU {g} s, CPU {c} s"
     );
+    // and a fixed step is split at the same Courant numbers
+    let (g, c) = (
+        gpu_with.fixed_split_limits().advective,
+        with.fixed_split_limits().advective,
+    );
+    assert!(
+        (g / c - 1.0).abs() < 1.0e-5,
+        "fixed-step split GPU {g} s, CPU {c} s"
+    );
     gpu_with.step(dt).expect("GPU step");
     gpu_without.step(dt).expect("GPU step");
     with.step(dt);
