@@ -112,16 +112,14 @@ fn fixed_steps_far_beyond_the_cfl_bound_keep_every_particle_without_viscosity() 
         time_step: TimeStepMode::Fixed { dt: 0.1 },
         ..Default::default()
     };
-    let mut world = FluidWorld::new(settings).expect("valid settings");
-    let walls = sph::sampling::box_container(Vec3::ZERO, size, d, 1).expect("tank");
-    world.add_boundary(BoundarySet::new(
-        "tank",
-        BoundaryMotion::Static,
-        walls,
-        Pose::default(),
-    ));
-    let block = lattice(Vec3::splat(2.0 * d), [6, 6, 4], d);
-    let n = world.add_particles(block.into_iter().map(|p| (p, Vec3::new(1.0, 0.0, 0.0))));
+    let mut world = sph_test_support::tank::tank_with_moving_block(
+        settings,
+        size,
+        Vec3::splat(2.0 * d),
+        [6, 6, 4],
+        |_| Vec3::new(1.0, 0.0, 0.0),
+    );
+    let n = world.len();
     assert!(world.step_limits(1.0).viscous.is_infinite());
     let (mut splits, mut substeps, mut largest) = (0, 0, 0.0f32);
     for _ in 0..10 {

@@ -12,37 +12,10 @@ mod common;
 use common::*;
 use sph::prelude::*;
 use sph_gpu::GpuWorld;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-struct CountingAllocator;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-static BYTES: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(layout.size(), Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(new_size, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use sph_test_support::counting_alloc::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static GLOBAL: CountingAllocator = CountingAllocator::new();
 
 const STEPS: usize = 20;
 
@@ -63,18 +36,17 @@ fn per_step(ctx: &sph_gpu::GpuContext, counts: [u32; 3]) -> (f64, f64, f64) {
     for _ in 0..10 {
         gpu.step(0.001).expect("GPU step");
     }
-    ALLOCATIONS.store(0, Ordering::SeqCst);
-    BYTES.store(0, Ordering::SeqCst);
-    let mut iterations = 0;
-    COUNTING.store(true, Ordering::SeqCst);
-    for _ in 0..STEPS {
-        iterations += gpu.step(0.001).expect("GPU step").pressure_iterations;
-    }
-    COUNTING.store(false, Ordering::SeqCst);
+    let (iterations, counted) = GLOBAL.count(|| {
+        let mut iterations = 0;
+        for _ in 0..STEPS {
+            iterations += gpu.step(0.001).expect("GPU step").pressure_iterations;
+        }
+        iterations
+    });
     let steps = STEPS as f64;
     (
-        ALLOCATIONS.load(Ordering::SeqCst) as f64 / steps,
-        BYTES.load(Ordering::SeqCst) as f64 / steps,
+        counted.count as f64 / steps,
+        counted.bytes as f64 / steps,
         iterations as f64 / steps,
     )
 }

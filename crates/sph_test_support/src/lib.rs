@@ -5,11 +5,13 @@
 //!
 //! | module | what it holds |
 //! | --- | --- |
+//! | [`counting_alloc`] | a global allocator that counts what a step allocates |
 //! | [`rng`] | a seeded random generator for property tests and random clouds |
 //! | [`tank`] | closed tanks of boundary particles, the dam's gate, the bulk's extent |
 //! | [`reference`](mod@reference) | experimental reference data (the dam-break surge front) |
 //! | [`hydrostatic`] | the pressure read-out of a tank at rest against ρ0 g h |
 
+pub mod counting_alloc;
 pub mod hydrostatic;
 pub mod reference;
 pub mod rng;
