@@ -59,7 +59,10 @@
 //!    A particle with more neighbours (a compressed start) walks the grid in every pass of
 //!    that step; on a device whose storage bindings cannot hold the lists every particle
 //!    does. On lavapipe the lists made the dam-break step 3.2 times faster (68.5 → 21.7 ms at
-//!    840 particles).
+//!    840 particles). Each pass writes its own 27-cell walk: one shared walker (a
+//!    `walk_next` state machine over the cells or the list, used by every pass) made the
+//!    8,192-particle dam-break step 1.2–2.0 times slower on lavapipe (two interleaved
+//!    rounds of `sph bench gpu --no-cpu`), so the loops stay written out.
 //! 3. **Divergence solve**, 4. **non-pressure forces**: with surface tension, a pass that
 //!    writes the scaled normals n_i = h Σ_j V/ρ̂_j ∇W_ij (a buffer of one `vec4` per particle,
 //!    allocated only when surface tension is declared); then one pass adds gravity, the
