@@ -15,6 +15,7 @@ use crate::system::{cpu_model, loadavg};
 use sph::boundary::{BoundaryMotion, BoundarySet, Pose};
 use sph::prelude::*;
 use sph::sampling;
+use sph::solver::DfsphMethod;
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -318,7 +319,7 @@ pub fn run(opts: &BoundaryBenchOptions) -> Result<BoundaryBenchReport, String> {
         if opts.progress {
             eprintln!("resting water, {} s", opts.rest_seconds);
         }
-        resting_water(opts.rest_seconds)
+        resting_water(opts.rest_seconds, DfsphMethod::Jacobi)
     });
     Ok(BoundaryBenchReport {
         rows,
@@ -425,8 +426,9 @@ pub fn markdown(report: &BoundaryBenchReport) -> String {
 /// regions sleep): from the fill, `seconds` of simulated time in frames of 1/60 s with the app's
 /// CFL stepping (0.4, dt ≤ 4 ms); every half second a Markdown row with the particle speeds
 /// (median, 90 %, 99 %, largest), the mean and largest compression, the density and
-/// divergence iterations of the last substep and the mean ms per substep.
-pub fn resting_water(seconds: f32) -> String {
+/// divergence iterations of the last substep and the mean ms per substep. `method` picks the
+/// DFSPH solve (the default's is [`DfsphMethod::Jacobi`]).
+pub fn resting_water(seconds: f32, method: DfsphMethod) -> String {
     let mut w = teapot_like_world(Variant::Static);
     let mut settings = *w.settings();
     settings.time_step = TimeStepMode::Cfl {
@@ -435,6 +437,7 @@ pub fn resting_water(seconds: f32) -> String {
         dt_max: 4.0e-3,
     };
     w.set_settings(settings).expect("valid settings");
+    set_method(&mut w, method);
     let mut out = String::from(
         "| t (s) | substep (ms) | \\|v\\| median (mm/s) | 90 % | 99 % | max | mean compression (%) \
          | largest (%) | density iterations | divergence iterations | ms/substep |\n\
@@ -521,6 +524,8 @@ pub struct GameWaterOptions {
     pub repeats: usize,
     /// Print each run on stderr.
     pub progress: bool,
+    /// The DFSPH solve (the app's is [`DfsphMethod::Jacobi`]).
+    pub method: DfsphMethod,
 }
 
 impl Default for GameWaterOptions {
@@ -531,7 +536,15 @@ impl Default for GameWaterOptions {
             seconds: 0.5,
             repeats: 3,
             progress: true,
+            method: DfsphMethod::Jacobi,
         }
+    }
+}
+
+/// Sets the DFSPH solve of `w`'s solver (a world of another solver is left as it is).
+fn set_method(w: &mut FluidWorld, method: DfsphMethod) {
+    if let Some(d) = w.dfsph_mut() {
+        d.method = method;
     }
 }
 
@@ -550,6 +563,7 @@ pub fn game_water(opts: &GameWaterOptions) -> String {
     let frame = 1.0 / 60.0;
     for &n in &opts.particles {
         let mut start = game_water_world(n);
+        set_method(&mut start, opts.method);
         for _ in 0..(opts.warmup / frame).round() as usize {
             start.advance(frame);
         }

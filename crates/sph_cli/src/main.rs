@@ -7,8 +7,8 @@
 //! sph bench accuracy [--out DIR] [--quick] [--repeats N] [--only TEXT] [--no-progress]
 //! sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
 //! sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
-//! sph bench boundary --rest [SECONDS]
-//! sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N]
+//! sph bench boundary --rest [SECONDS] [--method M]
+//! sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N] [--method M]
 //! sph bench gpu [--markdown PATH] [--steps N] [--budget SECONDS] [--no-cpu]
 //! sph            (no arguments: the bundled dam break, DFSPH)
 //! ```
@@ -28,7 +28,8 @@
 //! with `--rest` it instead lets the scene's water rest for SECONDS (default 4) and tabulates
 //! how still it gets; with `--game-water` it times the scene as the app runs it (game water,
 //! CFL stepping, a stream poured into the cup) at the given particle counts
-//! ([`sph_cli::boundary_bench::game_water`]).
+//! ([`sph_cli::boundary_bench::game_water`]); `--method` picks the DFSPH solve of either
+//! (`jacobi`, the app's, `cg` or `pjacobi[-OMEGA]`, see `docs/deep_water.md`).
 //! `run` prints progress on stderr and one JSON line of statistics on stdout. `dambreak` reads
 //! the peer benchmark's engine-neutral spec (`scene.json`; a copy is bundled) and prints one
 //! JSON line with the peers' keys. The environment variables `METHOD`, `DT` and `T_END` are
@@ -57,8 +58,9 @@ const USAGE: &str = "usage:
   sph bench accuracy [--out DIR] [--presets PATH] [--quick] [--repeats N] [--only TEXT] [--no-progress]
   sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
   sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
-  sph bench boundary --rest [SECONDS]
-  sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N] [--no-progress]
+  sph bench boundary --rest [SECONDS] [--method M]
+  sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N] [--no-progress] [--method M]
+      (M: the DFSPH solve, jacobi (default), cg or pjacobi[-OMEGA])
   sph bench deep [--markdown PATH] [--quick] [--repeats N] [--methods jacobi,pjacobi-0.5,cg] [--only TEXT]
   sph bench deep --write-specs DIR | --trace|--run SCENE [--method M] [--radius R] [--dt S] [--t-end S] [--layers N]
   sph bench deep --hydro TOL_PCT [--method jacobi|pjacobi-OMEGA|cg]   (the hydrostatic tank: one-step and 100-step read-out)
@@ -128,6 +130,21 @@ impl Args {
             }
         }
         Ok(())
+    }
+}
+
+/// The `--method` of the cup benches: a DFSPH solve (`jacobi`, the default, `cg`,
+/// `pjacobi[-OMEGA]`); the other solvers are refused by name.
+fn cup_method(args: &Args) -> Result<sph::solver::DfsphMethod, String> {
+    let Some(name) = args.get("method") else {
+        return Ok(sph::solver::DfsphMethod::Jacobi);
+    };
+    match sph_cli::deep_bench::parse_method(name)? {
+        sph_cli::deep_bench::Method::Dfsph(m) => Ok(m),
+        other => Err(format!(
+            "--method: `{name}` is {}, the cup benches run DFSPH (jacobi, cg, pjacobi[-OMEGA])",
+            other.name()
+        )),
     }
 }
 
@@ -305,16 +322,27 @@ fn cmd_bench(args: &Args) -> Result<(), String> {
             sph_cli::accuracy::bench(&opts).map(|_| ())
         }
         Some("boundary") if args.get("rest").is_some() => {
-            args.check_known(&["rest"])?;
+            args.check_known(&["rest", "method"])?;
             let seconds = match args.get("rest") {
                 Some("true") => 4.0,
                 _ => args.number("rest", None)?.unwrap_or(4.0),
             };
-            print!("{}", sph_cli::boundary_bench::resting_water(seconds));
+            let method = cup_method(args)?;
+            print!(
+                "{}",
+                sph_cli::boundary_bench::resting_water(seconds, method)
+            );
             Ok(())
         }
         Some("boundary") if args.get("game-water").is_some() => {
-            args.check_known(&["game-water", "warmup", "seconds", "repeats", "no-progress"])?;
+            args.check_known(&[
+                "game-water",
+                "warmup",
+                "seconds",
+                "repeats",
+                "no-progress",
+                "method",
+            ])?;
             let defaults = sph_cli::boundary_bench::GameWaterOptions::default();
             let particles = match args.get("game-water") {
                 Some("true") | None => defaults.particles.clone(),
@@ -333,6 +361,7 @@ fn cmd_bench(args: &Args) -> Result<(), String> {
                 seconds: args.number("seconds", None)?.unwrap_or(defaults.seconds),
                 repeats: args.number("repeats", None)?.unwrap_or(defaults.repeats),
                 progress: args.get("no-progress").is_none_or(|v| v == "false"),
+                method: cup_method(args)?,
             };
             print!("{}", sph_cli::boundary_bench::game_water(&opts));
             Ok(())
@@ -411,5 +440,35 @@ fn main() -> ExitCode {
             eprintln!("sph: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph::solver::DfsphMethod;
+
+    fn args(raw: &[&str]) -> Args {
+        Args::parse(&raw.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap()
+    }
+
+    #[test]
+    fn the_cup_benches_take_a_dfsph_solve_and_refuse_other_solvers_by_name() {
+        assert_eq!(
+            cup_method(&args(&["--rest", "1"])).unwrap(),
+            DfsphMethod::Jacobi
+        );
+        assert_eq!(
+            cup_method(&args(&["--method", "cg"])).unwrap(),
+            DfsphMethod::ConjugateGradient
+        );
+        assert_eq!(
+            cup_method(&args(&["--method", "pjacobi-0.5"])).unwrap(),
+            DfsphMethod::ProjectedJacobi { omega: 0.5 }
+        );
+        let e = cup_method(&args(&["--method", "wcsph"])).unwrap_err();
+        assert!(e.contains("`wcsph`") && e.contains("DFSPH"), "{e}");
+        let e = cup_method(&args(&["--method", "sor"])).unwrap_err();
+        assert!(e.contains("`sor`"), "{e}");
     }
 }
