@@ -434,6 +434,11 @@ pub fn parse_method(name: &str) -> Result<Method, String> {
             let omega: f32 = m["pjacobi-".len()..]
                 .parse()
                 .map_err(|_| format!("`{m}`: pjacobi-OMEGA, e.g. pjacobi-0.7"))?;
+            if !(omega > 0.0 && omega <= 2.0) {
+                return Err(format!(
+                    "`{m}`: the relaxation OMEGA must lie in (0, 2], e.g. pjacobi-0.7"
+                ));
+            }
             Method::Dfsph(DfsphMethod::ProjectedJacobi { omega })
         }
         "wcsph" => Method::Wcsph,

@@ -139,12 +139,11 @@ fn cup_method(args: &Args) -> Result<sph::solver::DfsphMethod, String> {
     let Some(name) = args.get("method") else {
         return Ok(sph::solver::DfsphMethod::Jacobi);
     };
-    match sph_cli::deep_bench::parse_method(name)? {
-        sph_cli::deep_bench::Method::Dfsph(m) => Ok(m),
-        other => Err(format!(
-            "--method: `{name}` is {}, the cup benches run DFSPH (jacobi, cg, pjacobi[-OMEGA])",
-            other.name()
-        )),
+    const DFSPH: &str = "the cup benches run DFSPH (jacobi, cg, pjacobi[-OMEGA])";
+    match sph_cli::deep_bench::parse_method(name) {
+        Ok(sph_cli::deep_bench::Method::Dfsph(m)) => Ok(m),
+        Ok(other) => Err(format!("--method: `{name}` is {}, {DFSPH}", other.name())),
+        Err(e) => Err(format!("--method: {e}; {DFSPH}")),
     }
 }
 
@@ -470,5 +469,10 @@ mod tests {
         assert!(e.contains("`wcsph`") && e.contains("DFSPH"), "{e}");
         let e = cup_method(&args(&["--method", "sor"])).unwrap_err();
         assert!(e.contains("`sor`"), "{e}");
+        for omega in ["0", "-1", "2.5", "nan"] {
+            let name = format!("pjacobi-{omega}");
+            let e = cup_method(&args(&["--method", &name])).unwrap_err();
+            assert!(e.contains(&name) && e.contains("OMEGA"), "{e}");
+        }
     }
 }
