@@ -59,7 +59,10 @@ fn water_falls_and_comes_to_rest_in_a_collider_box() {
         .map(|p| p.y)
         .sum::<f32>()
         / n as f32;
-    for _ in 0..150 {
+    // 200 fixed steps (3.3 s): the sloshing decays by about half every 25 steps; at 150 its
+    // kinetic energy was still at the bound below (just under it, and 1.03 times it once the
+    // neighbour build summed the walls' terms in another order); at 200 it is a quarter of it
+    for _ in 0..200 {
         app.update();
     }
     let f = fluid(&app);

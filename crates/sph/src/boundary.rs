@@ -376,6 +376,17 @@ impl Boundaries {
             .any(|(_, s)| s.motion == BoundaryMotion::Kinematic)
     }
 
+    /// Index of the first merged boundary particle that may move: [`Boundaries::static_len`]
+    /// (the kinematic part) when every static set is at rest, else 0 (a static set given a
+    /// velocity: a surface that moves along itself, such as a conveyor).
+    pub fn moving_start(&self) -> usize {
+        let static_moves = self.iter().any(|(_, s)| {
+            s.motion == BoundaryMotion::Static
+                && (s.linear_velocity != Vec3::ZERO || s.angular_velocity != Vec3::ZERO)
+        });
+        if static_moves { 0 } else { self.static_len }
+    }
+
     /// Turns culling on (the default) or off. Off, every kinematic set is placed in every step
     /// and every change re-sorts all sets, static ones included (the cost before culling):
     /// for comparisons and benchmarks; the results are the same.

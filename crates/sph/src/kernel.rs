@@ -28,6 +28,12 @@ pub trait Kernel: Copy + Send + Sync {
     /// Gradient with respect to x_i of W(x_i − x_j), given `x_ij = x_i − x_j` and `r = |x_ij|`.
     /// Zero for r = 0 and r ≥ h.
     fn grad_w(&self, x_ij: Vec3, r: f32) -> Vec3;
+    /// `(w(r), grad_w(x_ij, r))` in one evaluation (what a density and gradient pass needs
+    /// per pair); kernels override it where the two share their work.
+    #[inline]
+    fn w_and_grad(&self, x_ij: Vec3, r: f32) -> (f32, Vec3) {
+        (self.w(r), self.grad_w(x_ij, r))
+    }
     /// Laplacian ∇²W at distance `r` (for the Müller set: the viscosity kernel's Laplacian).
     fn laplacian(&self, r: f32) -> f32;
 }
@@ -123,6 +129,28 @@ impl Kernel for CubicSpline {
         }
         x_ij * (self.dw_dr(r) / r)
     }
+    #[inline]
+    fn w_and_grad(&self, x_ij: Vec3, r: f32) -> (f32, Vec3) {
+        let q = r * self.inv_h;
+        if q <= 0.5 {
+            // dW/dr / r = l q (3q − 2) / (h r) = l (3q − 2) / h²: no division
+            let w = self.k * (6.0 * q * q * (q - 1.0) + 1.0);
+            let grad = if r > 1.0e-9 {
+                x_ij * (self.l * (3.0 * q - 2.0) * self.inv_h * self.inv_h)
+            } else {
+                Vec3::ZERO
+            };
+            (w, grad)
+        } else if q < 1.0 {
+            let f = 1.0 - q;
+            (
+                2.0 * self.k * f * f * f,
+                x_ij * (-self.l * f * f * self.inv_h / r),
+            )
+        } else {
+            (0.0, Vec3::ZERO)
+        }
+    }
     fn laplacian(&self, r: f32) -> f32 {
         let q = r * self.inv_h;
         if q >= 1.0 {
@@ -187,6 +215,22 @@ impl Kernel for WendlandC2 {
         let f = 1.0 - q;
         // dW/dr = -20 k q (1-q)^3 / h ; divided by r gives -20 k (1-q)^3 / h^2
         x_ij * (-20.0 * self.k * f * f * f * self.inv_h * self.inv_h)
+    }
+    #[inline]
+    fn w_and_grad(&self, x_ij: Vec3, r: f32) -> (f32, Vec3) {
+        let q = r * self.inv_h;
+        if q >= 1.0 {
+            return (0.0, Vec3::ZERO);
+        }
+        let f = 1.0 - q;
+        let f3 = f * f * f;
+        let w = self.k * f3 * f * (1.0 + 4.0 * q);
+        let grad = if r > 1.0e-9 {
+            x_ij * (-20.0 * self.k * f3 * self.inv_h * self.inv_h)
+        } else {
+            Vec3::ZERO
+        };
+        (w, grad)
     }
     fn laplacian(&self, r: f32) -> f32 {
         let q = r * self.inv_h;
@@ -299,6 +343,25 @@ mod tests {
         assert_eq!(k.w(1.5 * h), 0.0);
         assert_eq!(k.grad_w(Vec3::X * h, h), Vec3::ZERO);
         assert_eq!(k.grad_w(Vec3::ZERO, 0.0), Vec3::ZERO);
+        // the joint evaluation is the two separate ones, over the whole support and beyond
+        // (both branches of the cubic spline, the branch point, h itself and r = 0)
+        let dir = Vec3::new(0.48, -0.6, 0.64);
+        for step in 0..=220 {
+            let r = h * step as f32 / 200.0;
+            let x = dir * r;
+            let (w, g) = k.w_and_grad(x, r);
+            let (w0, g0) = (k.w(r), k.grad_w(x, r));
+            let scale = k.w(0.0);
+            assert!(
+                (w - w0).abs() <= 1e-6 * scale,
+                "w at r = {r}: {w} against {w0}"
+            );
+            let gscale = g0.length().max(scale / h);
+            assert!(
+                (g - g0).length() <= 1e-5 * gscale,
+                "grad at r = {r}: {g} against {g0}"
+            );
+        }
     }
 
     /// ∫ W dV by radial quadrature (Simpson on 4π r² W(r)).

@@ -121,6 +121,11 @@ pub struct DensityFields<'a> {
     pub gradient_sum: &'a mut [Vec3],
     /// Σ_j |V∇W_ij|² over the fluid neighbours.
     pub gradient_square_sum: &'a mut [f32],
+    /// Σ_b Ψ_b∇W_ib, the boundary's part of `gradient_sum`.
+    pub boundary_gradient_sum: &'a mut [Vec3],
+    /// Σ_b Ψ_b v_b·∇W_ib: what the boundary's motion takes off the particle's density rate
+    /// v_i·Σ_b Ψ_b∇W_ib (zero where the boundary rests).
+    pub boundary_motion_rate: &'a mut [f32],
     /// Number of neighbours (fluid + boundary).
     pub neighbor_count: &'a mut [u32],
 }
@@ -186,6 +191,9 @@ impl NeighborLists {
         let coincident2 = coincident * coincident;
         let b_pos = &boundary.position;
         let b_vol = &boundary.volume;
+        let b_vel = &boundary.velocity;
+        // the boundary particles before this index rest: their motion term is zero
+        let moving_from = boundary.moving_start();
         let b_grid = &boundary.grid;
         let k_grid = &boundary.kinematic_grid;
         let k_offset = boundary.static_len() as u32;
@@ -195,6 +203,8 @@ impl NeighborLists {
             density,
             gradient_sum,
             gradient_square_sum,
+            boundary_gradient_sum,
+            boundary_motion_rate,
             neighbor_count,
         } = out;
         self.chunks[..self.active]
@@ -203,9 +213,20 @@ impl NeighborLists {
             .zip(gradient_sum.par_chunks_mut(CHUNK))
             .zip(gradient_square_sum.par_chunks_mut(CHUNK))
             .zip(neighbor_count.par_chunks_mut(CHUNK))
+            .zip(boundary_gradient_sum.par_chunks_mut(CHUNK))
+            .zip(boundary_motion_rate.par_chunks_mut(CHUNK))
             .enumerate()
             .for_each(
-                |(ci, ((((chunk, density), gradient_sum), gradient_square_sum), count))| {
+                |(
+                    ci,
+                    (
+                        (
+                            ((((chunk, density), gradient_sum), gradient_square_sum), count),
+                            boundary_gradient_sum,
+                        ),
+                        boundary_motion_rate,
+                    ),
+                )| {
                     let first = ci * CHUNK;
                     chunk.boundary_read = 0;
                     chunk.fluid.clear();
@@ -278,9 +299,10 @@ impl NeighborLists {
                             let x_ij = xi - position[j];
                             let r2 = x_ij.length_squared();
                             let r = r2.sqrt();
-                            rho += volume * kernel.w(r);
+                            let (w, grad) = kernel.w_and_grad(x_ij, r);
+                            rho += volume * w;
                             let grad = if r2 > coincident2 {
-                                kernel.grad_w(x_ij, r)
+                                grad
                             } else {
                                 coincident_gradient(kernel, i, j, coincident)
                             };
@@ -292,6 +314,7 @@ impl NeighborLists {
                             });
                         }
                         let mut neighbors = m as u32;
+                        let (mut b_grad, mut b_rate) = (Vec3::ZERO, 0.0);
                         let mut m = 0;
                         for &(a, b) in &boundary_cells[..nb] {
                             let a = a as usize;
@@ -306,9 +329,13 @@ impl NeighborLists {
                             let x_ij = xi - b_pos[j];
                             let r = x_ij.length();
                             let psi = b_vol[j];
-                            rho += psi * kernel.w(r);
-                            let grad = kernel.grad_w(x_ij, r);
-                            grad_sum += grad * psi;
+                            let (w, grad) = kernel.w_and_grad(x_ij, r);
+                            rho += psi * w;
+                            let psi_grad = grad * psi;
+                            b_grad += psi_grad;
+                            if j >= moving_from {
+                                b_rate += b_vel[j].dot(psi_grad);
+                            }
                             chunk.boundary.push(Neighbor {
                                 index: j as u32,
                                 grad,
@@ -319,7 +346,9 @@ impl NeighborLists {
                         chunk.boundary_start.push(chunk.boundary.len() as u32);
                         density[local] = rho;
                         count[local] = neighbors;
-                        gradient_sum[local] = grad_sum;
+                        gradient_sum[local] = grad_sum + b_grad;
+                        boundary_gradient_sum[local] = b_grad;
+                        boundary_motion_rate[local] = b_rate;
                         gradient_square_sum[local] = volume * volume * grad_sq;
                     }
                 },
@@ -457,6 +486,8 @@ mod tests {
                 density: &mut d,
                 gradient_sum: &mut g,
                 gradient_square_sum: &mut sq,
+                boundary_gradient_sum: &mut vec![Vec3::ZERO; n],
+                boundary_motion_rate: &mut vec![0.0; n],
                 neighbor_count: &mut c,
             },
         );
@@ -543,6 +574,107 @@ mod tests {
     }
 
     #[test]
+    fn boundary_sums_equal_brute_force_with_moving_walls() {
+        let h = 0.1;
+        let k = CubicSpline::new(h);
+        let volume = 1e-3;
+        // a static wall at rest or sliding along itself (a conveyor), and a kinematic set that
+        // moves and spins
+        for conveyor in [false, true] {
+            let mut rng = Rng(0x0bad_cafe_f00d_1234);
+            let mut pts: Vec<Vec3> = (0..1500).map(|_| rng.vec(0.5)).collect();
+            let mut grid = CellGrid::new(h);
+            grid.build(&mut pts);
+            let mut b = Boundaries::default();
+            let floor: Vec<Vec3> = (0..600)
+                .map(|_| rng.vec(0.6) * Vec3::new(1.0, 0.1, 1.0))
+                .collect();
+            let id = b.add(BoundarySet::new(
+                "floor",
+                BoundaryMotion::Static,
+                floor,
+                Pose::default(),
+            ));
+            if conveyor {
+                b.get_mut(id).unwrap().linear_velocity = Vec3::new(0.7, 0.0, -0.2);
+            }
+            let paddle: Vec<Vec3> = (0..300).map(|_| rng.vec(0.2)).collect();
+            let id = b.add(BoundarySet::new(
+                "paddle",
+                BoundaryMotion::Kinematic,
+                paddle,
+                Pose {
+                    translation: Vec3::new(0.2, 0.2, 0.2),
+                    rotation: Quat::from_rotation_z(0.4),
+                },
+            ));
+            let set = b.get_mut(id).unwrap();
+            set.linear_velocity = Vec3::new(-0.5, 0.3, 0.1);
+            set.angular_velocity = Vec3::new(0.0, 2.0, 1.0);
+            b.prepare_near(&k, 0, None);
+            assert_eq!(b.moving_start(), if conveyor { 0 } else { 600 });
+            let n = pts.len();
+            let (mut d, mut c) = (vec![0.0; n], vec![0; n]);
+            let (mut g, mut sq) = (vec![Vec3::ZERO; n], vec![0.0; n]);
+            let (mut bg, mut br) = (vec![Vec3::ZERO; n], vec![0.0; n]);
+            NeighborLists::default().build(
+                &k,
+                &pts,
+                &grid,
+                &b,
+                volume,
+                DensityFields {
+                    density: &mut d,
+                    gradient_sum: &mut g,
+                    gradient_square_sum: &mut sq,
+                    boundary_gradient_sum: &mut bg,
+                    boundary_motion_rate: &mut br,
+                    neighbor_count: &mut c,
+                },
+            );
+            let mut moving_rates = 0;
+            for i in 0..n {
+                let (mut want_g, mut want_r) = (Vec3::ZERO, 0.0);
+                for (j, xb) in b.position.iter().enumerate() {
+                    let x = pts[i] - *xb;
+                    if x.length_squared() < h * h {
+                        let psi_grad = k.grad_w(x, x.length()) * b.volume[j];
+                        want_g += psi_grad;
+                        want_r += b.velocity[j].dot(psi_grad);
+                    }
+                }
+                let mut fluid = Vec3::ZERO;
+                for (j, xj) in pts.iter().enumerate() {
+                    let x = pts[i] - *xj;
+                    if j != i && x.length_squared() < h * h {
+                        fluid += k.grad_w(x, x.length()) * volume;
+                    }
+                }
+                let scale = 1.0 + want_g.length() + fluid.length();
+                assert!(
+                    (bg[i] - want_g).length() < 1e-4 * scale,
+                    "{i}: {} against {want_g}",
+                    bg[i]
+                );
+                assert!(
+                    (g[i] - fluid - want_g).length() < 1e-4 * scale,
+                    "{i}: gradient sum"
+                );
+                assert!(
+                    (br[i] - want_r).abs() < 1e-4 * (1.0 + want_r.abs()),
+                    "{i}: {} against {want_r}",
+                    br[i]
+                );
+                moving_rates += usize::from(want_r.abs() > 1.0);
+            }
+            assert!(
+                moving_rates > 50,
+                "the moving walls reach many particles: {moving_rates}"
+            );
+        }
+    }
+
+    #[test]
     fn lattice_density_is_rest_density_inside() {
         let d = 0.05;
         let mut pts = crate::emitter::lattice(Vec3::ZERO, [12, 12, 12], d);
@@ -563,6 +695,8 @@ mod tests {
                 density: &mut rho,
                 gradient_sum: &mut g,
                 gradient_square_sum: &mut sq,
+                boundary_gradient_sum: &mut vec![Vec3::ZERO; n],
+                boundary_motion_rate: &mut vec![0.0; n],
                 neighbor_count: &mut c,
             },
         );

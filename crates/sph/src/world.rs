@@ -550,6 +550,8 @@ impl FluidWorld {
                 density: &mut self.fields.density,
                 gradient_sum: &mut self.fields.gradient_sum,
                 gradient_square_sum: &mut self.fields.gradient_square_sum,
+                boundary_gradient_sum: &mut self.fields.boundary_gradient_sum,
+                boundary_motion_rate: &mut self.fields.boundary_motion_rate,
                 neighbor_count: &mut self.fields.neighbor_count,
             },
         );

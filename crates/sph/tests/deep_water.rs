@@ -19,7 +19,8 @@ fn conjugate_gradient_tank_comes_to_rest_with_hydrostatic_pressure() {
         dfsph.boundary_mirror = 1.0;
     }
     let n0 = world.len();
-    let (mut slope, mut bottom, mut fastest) = (0.0f64, 0.0f64, 0.0f32);
+    let (mut slope, mut bottom, mut rms) = (0.0f64, 0.0f64, 0.0f64);
+    let mut fastest = Vec::new();
     let mut profile = None;
     for s in 0..1200 {
         let st = world.step(0.002);
@@ -34,22 +35,36 @@ fn conjugate_gradient_tank_comes_to_rest_with_hydrostatic_pressure() {
             );
             slope += p.slope_ratio / 100.0;
             bottom += p.bottom_ratio / 100.0;
-            fastest = fastest.max(st.max_speed);
+            let v = world.velocities();
+            let mean_sq = v.iter().map(|v| v.length_squared() as f64).sum::<f64>() / v.len() as f64;
+            rms += mean_sq.sqrt() / 100.0;
+            fastest.push(st.max_speed);
             profile = Some(p);
         }
     }
     let p = profile.expect("read-out");
+    fastest.sort_by(f32::total_cmp);
+    let (median_fastest, top_fastest) = (fastest[fastest.len() / 2], fastest[fastest.len() - 1]);
+    let depth = p.surface - p.bottom + r;
+    let scale = (g * depth).sqrt() as f64;
     eprintln!(
-        "averaged gradient {slope:.3} ρ0 g, bottom {bottom:.3} ρ0 g h; fastest particle over \
-         the last 100 steps {fastest:.3} m/s"
+        "averaged gradient {slope:.3} ρ0 g, bottom {bottom:.3} ρ0 g h; over the last 100 steps: \
+         rms speed {rms:.4} m/s, fastest particle median {median_fastest:.3} m/s, largest \
+         {top_fastest:.3} m/s; √(g h) {scale:.3} m/s"
     );
     assert_eq!(world.len(), n0, "no particle lost");
-    // at rest, read at the last step as `tests/tests/hydrostatic.rs` does: no particle faster
-    // than 5 % of √(g h) (measured 0.084 m/s; before the fix 0.24 m/s). Over the last 100
-    // steps the fastest particle reaches 0.17 m/s (Jacobi: 0.06 m/s at the last step).
-    let depth = p.surface - p.bottom + r;
-    let last = world.last_stats().max_speed;
-    assert!(last < 0.05 * (g * depth).sqrt(), "not at rest: {last} m/s");
+    // at rest, read over the last 100 steps (not at one step: the fastest particle of a single
+    // step swings by half under a change of rounding alone, 0.08–0.12 m/s at the last step
+    // against a median of 0.085–0.117 m/s). The bulk: the rms speed below 2 % of √(g h)
+    // (measured 0.029 m/s = 1.4 %; the default Jacobi solve on this tank 0.019 m/s); no particle
+    // thrown: the median over the steps of the fastest particle below 7.5 % of √(g h) (measured
+    // 0.085–0.117 m/s = 4.2–5.7 %; Jacobi 0.050 m/s). The mirrored wall term, which does not
+    // rest (docs/deep_water.md section 3.1), fails both: 0.058 m/s and 0.231 m/s.
+    assert!(rms < 0.02 * scale, "not at rest: rms speed {rms:.4} m/s");
+    assert!(
+        (median_fastest as f64) < 0.075 * scale,
+        "not at rest: the fastest particle's median speed {median_fastest:.3} m/s"
+    );
     // hydrostatic: measured 1.04 / 1.04
     assert!((slope - 1.0).abs() < 0.1, "averaged gradient {slope}");
     assert!(

@@ -47,7 +47,7 @@ fn hydrostatic_tank_gpu_settles_like_the_cpu_and_dp_dy_is_rho_g() {
     let mut cpu = tank_with_block_at(settings, size, first, [8, 12, 8]);
     let mut gpu = GpuWorld::from_world(&ctx, &cpu).expect("GPU world");
     let n0 = cpu.len();
-    let (settle, samples, every) = (300, 5, 20);
+    let (settle, samples, every) = (300, 100, 1);
     let (mut err_gpu, mut err_cpu) = (Vec::new(), Vec::new());
     let (mut slopes, mut cpu_slopes, mut tops, mut cpu_tops) = (vec![], vec![], vec![], vec![]);
     let t = std::time::Instant::now();
@@ -75,10 +75,12 @@ fn hydrostatic_tank_gpu_settles_like_the_cpu_and_dp_dy_is_rho_g() {
     eprintln!(
         "{n0} particles, {steps} steps ({:.1} ms/step GPU and CPU together): mean density error \
          (last 100) GPU {:.4} % CPU {:.4} %; dp/dy GPU {slope:.0} CPU {cpu_slope:.0} Pa/m \
-         (ρg {rho_g:.0}); mean height GPU {top:.4} m CPU {cpu_top:.4} m",
+         (ρg {rho_g:.0}; GPU samples {:.0}–{:.0}); mean height GPU {top:.4} m CPU {cpu_top:.4} m",
         secs * 1e3 / steps as f64,
         tail_gpu * 100.0,
         tail_cpu * 100.0,
+        slopes.iter().copied().fold(f64::MAX, f64::min),
+        slopes.iter().copied().fold(f64::MIN, f64::max),
     );
     assert!(
         tail_gpu * 100.0 <= tolerance_pct,
@@ -86,10 +88,18 @@ fn hydrostatic_tank_gpu_settles_like_the_cpu_and_dp_dy_is_rho_g() {
         tail_gpu * 100.0
     );
     // at 0.05 % the pressure is not converged, and `tests/tests/hydrostatic.rs` allows 25 %
-    // there (measured on the GPU over 10 runs: 0.89 to 1.19 ρg; the CPU's Jacobi DFSPH 1.10)
+    // there. The fit is averaged over every one of the last 100 steps: on lavapipe the GPU's
+    // sums run in no fixed order, single steps read 0.71–1.51 ρg and an average of 5 steps 20
+    // apart once read 1.256 ρg. Measured over 6 runs: 1.077–1.126 ρg, the CPU's Jacobi DFSPH
+    // 1.105 ρg.
     assert!(
         (slope / rho_g - 1.0).abs() < 0.25,
         "GPU dp/dy {slope:.0} Pa/m is not ρg = {rho_g:.0} within 25 %"
+    );
+    // and the CPU backend's, from the same start, within 10 % (measured 0.975–1.020)
+    assert!(
+        (slope / cpu_slope - 1.0).abs() < 0.1,
+        "GPU dp/dy {slope:.0} Pa/m, CPU {cpu_slope:.0} Pa/m"
     );
     // the block spreads over the floor alike: the GPU's mean particle height is the CPU's
     // within 5 % (measured: 0.1809 m on the GPU and with the CPU's Jacobi DFSPH, 0.1865 m with

@@ -121,6 +121,8 @@ mod tests {
                 density: &mut rho,
                 gradient_sum: &mut g,
                 gradient_square_sum: &mut sq,
+                boundary_gradient_sum: &mut vec![Vec3::ZERO; n],
+                boundary_motion_rate: &mut vec![0.0; n],
                 neighbor_count: &mut c,
             },
         );

@@ -168,7 +168,34 @@ pub struct Dfsph {
     /// DFSPH factors α_i of this step (see [`PressureSolver::prepare`]).
     factor: Vec<f32>,
     work: Box<Work>,
-    b_vol: Vec<f32>,
+}
+
+/// The walls' terms of a solve: per fluid particle, G_i = Σ_b Ψ_b ∇W_ib and
+/// R_i = Σ_b Ψ_b v_b·∇W_ib from the neighbour build ([`crate::solver::Fields`]'s
+/// `boundary_gradient_sum` and `boundary_motion_rate`; the boundary particles do not move during
+/// a step's solves), scaled by the solve's boundary factor (see [`Dfsph::boundary_mirror`]).
+/// With them every iteration's passes read the fluid neighbours only: the walls add
+/// v_i·G_i − R_i to the density rate, w_i·G_i to (J w)_i and κ_i G_i to (Jᵀκ)_i. In the
+/// teapot's cup a wall-adjacent particle has about as many boundary neighbours as fluid ones.
+#[derive(Clone, Copy)]
+struct WallTerms<'a> {
+    grad: &'a [Vec3],
+    rate: &'a [f32],
+    factor: f32,
+}
+
+impl WallTerms<'_> {
+    /// Σ_b Ψ_b ∇W_ib of particle i, times the factor.
+    #[inline]
+    fn grad(&self, i: usize) -> Vec3 {
+        self.grad[i] * self.factor
+    }
+
+    /// Σ_b Ψ_b v_b·∇W_ib of particle i, times the factor.
+    #[inline]
+    fn rate(&self, i: usize) -> f32 {
+        self.rate[i] * self.factor
+    }
 }
 
 /// Per-particle work buffers of a solve (sized each step, reused: no allocation once the
@@ -227,7 +254,6 @@ impl Dfsph {
             boundary_mirror: DEFAULT_BOUNDARY_MIRROR,
             factor: Vec::new(),
             work: Box::default(),
-            b_vol: Vec::new(),
         }
     }
 }
@@ -254,90 +280,72 @@ impl Solve {
 fn density_rate(
     i: usize,
     fluid: &[Neighbor],
-    boundary: &[Neighbor],
     velocity: &[Vec3],
     volume: f32,
-    b_vel: &[Vec3],
-    b_vol: &[f32],
+    walls: WallTerms<'_>,
 ) -> f32 {
     let vi = velocity[i];
     let mut rate = 0.0;
     for n in fluid {
         rate += (vi - velocity[n.index as usize]).dot(n.grad);
     }
-    rate *= volume;
-    for n in boundary {
-        let b = n.index as usize;
-        rate += b_vol[b] * (vi - b_vel[b]).dot(n.grad);
-    }
-    rate
+    rate * volume + vi.dot(walls.grad(i)) - walls.rate(i)
 }
 
 /// (J w)_i = Σ_j V (w_i − w_j)·∇W_ij + Σ_b Ψ_b w_i·∇W_ib: the density rate a velocity field w
 /// causes with the walls at rest.
 #[inline]
-fn jacobian(
-    i: usize,
-    fluid: &[Neighbor],
-    boundary: &[Neighbor],
-    w: &[Vec3],
-    volume: f32,
-    b_vol: &[f32],
-) -> f32 {
+fn jacobian(i: usize, fluid: &[Neighbor], w: &[Vec3], volume: f32, walls: WallTerms<'_>) -> f32 {
     let wi = w[i];
     let mut rate = 0.0;
     for n in fluid {
         rate += (wi - w[n.index as usize]).dot(n.grad);
     }
-    rate *= volume;
-    let mut grad = Vec3::ZERO;
-    for n in boundary {
-        grad += n.grad * b_vol[n.index as usize];
-    }
-    rate + wi.dot(grad)
+    rate * volume + wi.dot(walls.grad(i))
 }
 
-/// (Jᵀk)_i = Σ_j V (k_i + k_j) ∇W_ij + Σ_b Ψ_b k_i ∇W_ib into `out`.
-fn transpose(out: &mut [Vec3], k: &[f32], neighbors: &NeighborLists, volume: f32, b_vol: &[f32]) {
-    neighbors.par_update(out, |i, fluid, boundary, o| {
-        let ki = k[i];
-        let mut a = Vec3::ZERO;
-        for n in fluid {
-            a += n.grad * (ki + k[n.index as usize]);
-        }
-        a *= volume;
-        if ki != 0.0 {
-            for n in boundary {
-                a += n.grad * (b_vol[n.index as usize] * ki);
-            }
-        }
-        *o = a;
+/// (Jᵀk)_i = Σ_j V (k_i + k_j) ∇W_ij + Σ_b Ψ_b k_i ∇W_ib of particle i.
+#[inline]
+fn transpose_at(
+    i: usize,
+    fluid: &[Neighbor],
+    k: &[f32],
+    volume: f32,
+    walls: WallTerms<'_>,
+) -> Vec3 {
+    let ki = k[i];
+    let mut a = Vec3::ZERO;
+    for n in fluid {
+        a += n.grad * (ki + k[n.index as usize]);
+    }
+    a * volume + walls.grad(i) * ki
+}
+
+/// (Jᵀk)_i of every particle into `out`.
+fn transpose(
+    out: &mut [Vec3],
+    k: &[f32],
+    neighbors: &NeighborLists,
+    volume: f32,
+    walls: WallTerms<'_>,
+) {
+    neighbors.par_update(out, |i, fluid, _, o| {
+        *o = transpose_at(i, fluid, k, volume, walls);
         0.0
     });
 }
 
-/// v_i −= dt (Σ_j V (Δκ_i + Δκ_j) ∇W_ij + Σ_b Ψ_b Δκ_i ∇W_ib).
+/// v_i −= dt (Jᵀ Δκ)_i = dt (Σ_j V (Δκ_i + Δκ_j) ∇W_ij + Σ_b Ψ_b Δκ_i ∇W_ib).
 fn apply_increment(
     velocity: &mut [Vec3],
     delta: &[f32],
     neighbors: &NeighborLists,
     volume: f32,
-    b_vol: &[f32],
+    walls: WallTerms<'_>,
     dt: f32,
 ) {
-    neighbors.par_update(velocity, |i, fluid, boundary, v| {
-        let di = delta[i];
-        let mut a = Vec3::ZERO;
-        for n in fluid {
-            a += n.grad * (di + delta[n.index as usize]);
-        }
-        a *= volume;
-        if di != 0.0 {
-            for n in boundary {
-                a += n.grad * (b_vol[n.index as usize] * di);
-            }
-        }
-        *v -= a * dt;
+    neighbors.par_update(velocity, |i, fluid, _, v| {
+        *v -= transpose_at(i, fluid, delta, volume, walls) * dt;
         0.0
     });
 }
@@ -350,8 +358,7 @@ struct SolveInput<'a> {
     density: &'a [f32],
     factor: &'a [f32],
     count: &'a [u32],
-    b_vel: &'a [Vec3],
-    b_vol: &'a [f32],
+    walls: WallTerms<'a>,
     neighbors: &'a NeighborLists,
     tolerance: f32,
     min_iter: u32,
@@ -371,8 +378,8 @@ impl SolveInput<'_> {
 
     /// Predicted compression of particle i from the velocities.
     #[inline]
-    fn predicted(&self, i: usize, fluid: &[Neighbor], boundary: &[Neighbor], v: &[Vec3]) -> f32 {
-        let rate = density_rate(i, fluid, boundary, v, self.volume, self.b_vel, self.b_vol);
+    fn predicted(&self, i: usize, fluid: &[Neighbor], v: &[Vec3]) -> f32 {
+        let rate = density_rate(i, fluid, v, self.volume, self.walls);
         match self.which {
             Solve::Density => self.density[i] + self.dt * rate - 1.0,
             Solve::Divergence => {
@@ -388,8 +395,8 @@ impl SolveInput<'_> {
     /// error ← predicted compression of every particle; returns the mean compression.
     fn predict_all(&self, error: &mut [f32], velocity: &[Vec3]) -> f32 {
         let n = error.len().max(1) as f64;
-        let sum = self.neighbors.par_update(error, |i, fluid, boundary, e| {
-            *e = self.predicted(i, fluid, boundary, velocity);
+        let sum = self.neighbors.par_update(error, |i, fluid, _, e| {
+            *e = self.predicted(i, fluid, velocity);
             e.max(0.0) as f64
         });
         (sum / n) as f32
@@ -446,7 +453,7 @@ fn warm_start_full(
             kappa,
             input.neighbors,
             input.volume,
-            input.b_vol,
+            input.walls,
             input.dt,
         );
     }
@@ -461,7 +468,7 @@ fn solve_projected_jacobi(
     warm_start: bool,
     omega: f32,
 ) -> (u32, f32) {
-    let (dt, volume, b_vol, neighbors) = (input.dt, input.volume, input.b_vol, input.neighbors);
+    let (dt, volume, walls, neighbors) = (input.dt, input.volume, input.walls, input.neighbors);
     let inv_dt2 = 1.0 / (dt * dt);
     warm_start_full(input, kappa, velocity, warm_start);
     let delta = &mut work.direction;
@@ -470,8 +477,8 @@ fn solve_projected_jacobi(
         let v: &[Vec3] = velocity;
         let n = delta.len().max(1) as f64;
         let k: &[f32] = kappa;
-        let sum = neighbors.par_update(delta, |i, fluid, boundary, d| {
-            let e = input.predicted(i, fluid, boundary, v);
+        let sum = neighbors.par_update(delta, |i, fluid, _, d| {
+            let e = input.predicted(i, fluid, v);
             *d = if input.eligible(i) {
                 (omega * e * input.factor[i] * inv_dt2).max(-k[i])
             } else {
@@ -485,7 +492,7 @@ fn solve_projected_jacobi(
         {
             return (iterations, error);
         }
-        apply_increment(velocity, delta, neighbors, volume, b_vol, dt);
+        apply_increment(velocity, delta, neighbors, volume, walls, dt);
         for (k, d) in kappa.iter_mut().zip(delta.iter()) {
             *k = (*k + d).max(0.0);
         }
@@ -501,7 +508,7 @@ fn solve_cg(
     work: &mut Work,
     warm_start: bool,
 ) -> (u32, f32) {
-    let (dt, volume, b_vol, neighbors) = (input.dt, input.volume, input.b_vol, input.neighbors);
+    let (dt, volume, walls, neighbors) = (input.dt, input.volume, input.walls, input.neighbors);
     let dt2 = dt * dt;
     let inv_dt2 = 1.0 / dt2;
     warm_start_full(input, kappa, velocity, warm_start);
@@ -557,11 +564,11 @@ fn solve_cg(
                 // most of the error is outside the set: CG cannot reduce it, restart
                 break;
             }
-            transpose(push, direction, neighbors, volume, b_vol);
+            transpose(push, direction, neighbors, volume, walls);
             let w: &[Vec3] = push;
             let p: &[f32] = direction;
-            let pq = neighbors.par_update(product, |i, fluid, boundary, q| {
-                *q = jacobian(i, fluid, boundary, w, volume, b_vol);
+            let pq = neighbors.par_update(product, |i, fluid, _, q| {
+                *q = jacobian(i, fluid, w, volume, walls);
                 (p[i] * *q) as f64
             });
             if pq <= 0.0 {
@@ -634,13 +641,13 @@ fn solve_cg(
         }
         if direction.par_iter().any(|d| *d != 0.0) {
             // undo the negative pressures: v −= dt Jᵀd, e −= dt² A d
-            transpose(push, direction, neighbors, volume, b_vol);
+            transpose(push, direction, neighbors, volume, walls);
             for (v, w) in velocity.iter_mut().zip(push.iter()) {
                 *v -= *w * dt;
             }
             let w: &[Vec3] = push;
-            neighbors.par_update(product, |i, fluid, boundary, q| {
-                *q = jacobian(i, fluid, boundary, w, volume, b_vol);
+            neighbors.par_update(product, |i, fluid, _, q| {
+                *q = jacobian(i, fluid, w, volume, walls);
                 0.0
             });
             for (i, (e, q)) in error.iter_mut().zip(product.iter()).enumerate() {
@@ -692,8 +699,12 @@ impl Dfsph {
         let density = &fields.density;
         let factor = &self.factor;
         let count = &fields.neighbor_count;
-        let b_vel = &ctx.boundary.velocity;
-        let b_vol = &ctx.boundary.volume;
+        // the old scheme keeps its single mirrored pressure (see BOUNDARY_MIRROR)
+        let walls = WallTerms {
+            grad: &fields.boundary_gradient_sum,
+            rate: &fields.boundary_motion_rate,
+            factor: 1.0,
+        };
         let neighbors = ctx.neighbors;
 
         let inv_dt = 1.0 / dt;
@@ -702,8 +713,8 @@ impl Dfsph {
         // start must not overshoot: only WARM_START_SHARE of the old value is reused.
         if self.warm_start {
             let velocity: &[Vec3] = ctx.velocity;
-            neighbors.par_update2(delta, kappa, |i, fluid, boundary, d, k| {
-                let rate = density_rate(i, fluid, boundary, velocity, volume, b_vel, b_vol);
+            neighbors.par_update2(delta, kappa, |i, fluid, _, d, k| {
+                let rate = density_rate(i, fluid, velocity, volume, walls);
                 let compressing = match which {
                     Solve::Density => density[i] + dt * rate > 1.0,
                     Solve::Divergence => rate > 0.0 && count[i] >= SURFACE_NEIGHBORS,
@@ -716,7 +727,7 @@ impl Dfsph {
                 *d = *k;
                 0.0
             });
-            apply_increment(ctx.velocity, delta, neighbors, volume, b_vol, dt);
+            apply_increment(ctx.velocity, delta, neighbors, volume, walls, dt);
         } else {
             kappa.iter_mut().for_each(|k| *k = 0.0);
         }
@@ -726,8 +737,8 @@ impl Dfsph {
         loop {
             // residual and κ increment of every particle
             let velocity: &[Vec3] = ctx.velocity;
-            let error_sum = neighbors.par_update(delta, |i, fluid, boundary, d| {
-                let rate = density_rate(i, fluid, boundary, velocity, volume, b_vel, b_vol);
+            let error_sum = neighbors.par_update(delta, |i, fluid, _, d| {
+                let rate = density_rate(i, fluid, velocity, volume, walls);
                 let (residual, increment) = match which {
                     Solve::Density => {
                         let predicted = density[i] + dt * rate - 1.0;
@@ -748,7 +759,7 @@ impl Dfsph {
             if (error <= tolerance && iterations >= min_iter) || iterations >= max_iter {
                 break;
             }
-            apply_increment(ctx.velocity, delta, neighbors, volume, b_vol, dt);
+            apply_increment(ctx.velocity, delta, neighbors, volume, walls, dt);
             for (k, d) in kappa.iter_mut().zip(delta.iter()) {
                 *k += d;
             }
@@ -791,15 +802,6 @@ impl Dfsph {
             }
         }
         let fields = &*ctx.fields;
-        // the old scheme keeps its single mirrored pressure (see BOUNDARY_MIRROR)
-        let b_vol: &[f32] = if self.method == DfsphMethod::Jacobi || self.boundary_mirror == 1.0 {
-            &ctx.boundary.volume
-        } else {
-            self.b_vol.clear();
-            self.b_vol
-                .extend(ctx.boundary.volume.iter().map(|v| v * self.boundary_mirror));
-            &self.b_vol
-        };
         let input = SolveInput {
             which,
             dt: ctx.dt,
@@ -807,8 +809,11 @@ impl Dfsph {
             density: &fields.density,
             factor: &self.factor,
             count: &fields.neighbor_count,
-            b_vel: &ctx.boundary.velocity,
-            b_vol,
+            walls: WallTerms {
+                grad: &fields.boundary_gradient_sum,
+                rate: &fields.boundary_motion_rate,
+                factor: self.boundary_mirror,
+            },
             neighbors: ctx.neighbors,
             tolerance,
             min_iter,

@@ -35,6 +35,13 @@ pub struct Fields {
     pub gradient_sum: Vec<Vec3>,
     /// Σ_j |V∇W_ij|² over the fluid neighbours (1/m²), from the neighbour build.
     pub gradient_square_sum: Vec<f32>,
+    /// Σ_b Ψ_b∇W_ib (1/m), the boundary's part of [`Fields::gradient_sum`], from the neighbour
+    /// build.
+    pub boundary_gradient_sum: Vec<Vec3>,
+    /// Σ_b Ψ_b v_b·∇W_ib (1/s), from the neighbour build: the boundary's share of the
+    /// particle's density rate is v_i·[`Fields::boundary_gradient_sum`] minus this (zero where
+    /// the boundary rests).
+    pub boundary_motion_rate: Vec<f32>,
     /// Neighbour count (fluid + boundary).
     pub neighbor_count: Vec<u32>,
     /// Pressure (Pa), for display and analysis.
@@ -56,6 +63,8 @@ impl Fields {
         self.density.resize(n, 1.0);
         self.gradient_sum.resize(n, Vec3::ZERO);
         self.gradient_square_sum.resize(n, 0.0);
+        self.boundary_gradient_sum.resize(n, Vec3::ZERO);
+        self.boundary_motion_rate.resize(n, 0.0);
         self.neighbor_count.resize(n, 0);
         self.pressure.resize(n, 0.0);
         self.acceleration.resize(n, Vec3::ZERO);
