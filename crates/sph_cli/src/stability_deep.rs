@@ -158,6 +158,9 @@ pub struct DeepResult {
     pub centre: Vec3,
     /// Steps taken.
     pub steps: u64,
+    /// Simulated time, Froude-scaled to the reference radius: t √(2.5 mm / r) (s). The same at
+    /// every radius of a scene.
+    pub scaled_time_s: f64,
     /// Mean DFSPH density iterations per step (0 for the others).
     pub iterations: f64,
     /// Wall time (s).
@@ -196,6 +199,7 @@ impl DeepCase {
             centre: Vec3::NAN,
             steps: 0,
             iterations: 0.0,
+            scaled_time_s: 0.0,
             wall_s: 0.0,
             failures: vec![why],
         }
@@ -237,7 +241,11 @@ impl DeepCase {
         let (mut lost, mut avg, mut peak, mut vmax) = (0usize, 0.0f32, 0.0f32, 0.0f32);
         let mut iterations = 0u64;
         let frame = 4.0 * dt_max;
-        while world.time() < spec.t_end as f64 - 1e-9 {
+        // a whole number of frames, the same at every radius: comparing the clock with t_end
+        // ran one frame more at the radii whose f32 frames summed to just under it, which
+        // broke the scale check of the scenes still in motion at the end
+        let frames = (spec.t_end / frame).round() as u32;
+        for _ in 0..frames {
             let f = world.advance(frame);
             lost += f.removed + f.non_finite;
             avg = avg.max(f.density_error_avg_peak);
@@ -283,6 +291,7 @@ impl DeepCase {
             v_ref,
             centre: (centre - lo) / d,
             steps,
+            scaled_time_s: world.time() / scale as f64,
             iterations: if matches!(self.solver, DeepSolver::Dfsph | DeepSolver::DfsphJacobi) {
                 iterations as f64 / steps.max(1) as f64
             } else {
@@ -487,4 +496,36 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every radius runs the same Froude-scaled time (the scale check compares the end states).
+    #[test]
+    fn every_radius_simulates_the_same_scaled_time() {
+        let scene = Scene::Resting;
+        for &solver in &[DeepSolver::Dfsph, DeepSolver::Wcsph] {
+            let times: Vec<f64> = cases(3, &RADII, &[scene], &[solver])
+                .iter()
+                .map(|c| {
+                    let r = c.run();
+                    assert!(
+                        r.failures.iter().all(|f| !f.contains("set-up")),
+                        "{:?}",
+                        r.failures
+                    );
+                    r.scaled_time_s
+                })
+                .collect();
+            for t in &times {
+                assert!(
+                    (t - T_REF as f64).abs() < 1e-3 * T_REF as f64,
+                    "{}: scaled times {times:?}, not {T_REF} s",
+                    solver.name()
+                );
+            }
+        }
+    }
 }
