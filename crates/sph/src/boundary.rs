@@ -542,6 +542,7 @@ impl Boundaries {
             &mut self.scratch_vol,
         );
         grid.build_sorted(&self.position[range.clone()]);
+        grid.compute_bounds(&self.position[range.clone()]);
         self.scratch_order = order;
         range.len()
     }

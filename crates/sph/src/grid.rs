@@ -152,6 +152,9 @@ pub struct CellGrid {
     cell_start: Vec<u32>,
     table: CellTable,
     pairs: Vec<(u64, u32)>,
+    /// Smallest box around each occupied cell's points, (min, max) corners: empty unless
+    /// [`CellGrid::compute_bounds`] ran after the last build.
+    bounds: Vec<(Vec3, Vec3)>,
 }
 
 impl CellGrid {
@@ -184,6 +187,7 @@ impl CellGrid {
 
     /// Forgets all points.
     pub fn clear(&mut self) {
+        self.bounds.clear();
         self.keys.clear();
         self.cell_start.clear();
         self.cell_start.push(0);
@@ -215,6 +219,7 @@ impl CellGrid {
     /// Builds the cell table for points that are already sorted by cell key.
     pub fn build_sorted(&mut self, points: &[Vec3]) {
         let inv = self.inv_cell_size;
+        self.bounds.clear();
         self.keys.clear();
         self.keys.resize(points.len(), 0);
         self.keys
@@ -317,6 +322,47 @@ impl CellGrid {
         n
     }
 
+    /// Computes the smallest box around each cell's points (the grid must have been built
+    /// over these `points`); [`CellGrid::neighborhood_bounded`] reads them. A cell that holds
+    /// a patch of a wall has a thin box, so a particle can skip the cells of a wall that
+    /// passes by at more than the support radius.
+    pub fn compute_bounds(&mut self, points: &[Vec3]) {
+        debug_assert_eq!(points.len(), self.keys.len());
+        self.bounds.clear();
+        self.bounds.extend(self.cell_start.windows(2).map(|w| {
+            points[w[0] as usize..w[1] as usize]
+                .iter()
+                .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(*p), hi.max(*p))
+                })
+        }));
+    }
+
+    /// Like [`CellGrid::neighborhood_of`], and writes each occupied cell's box (see
+    /// [`CellGrid::compute_bounds`], which must have run after the last build) to `boxes`.
+    #[inline]
+    pub fn neighborhood_bounded(
+        &self,
+        keys: &[u64; 27],
+        out: &mut [(u32, u32)],
+        boxes: &mut [(Vec3, Vec3)],
+    ) -> usize {
+        if self.keys.is_empty() {
+            return 0;
+        }
+        debug_assert_eq!(self.bounds.len(), self.cell_count(), "bounds not computed");
+        let mut n = 0;
+        for &key in keys {
+            if let Some(cell) = self.table.get(key) {
+                let cell = cell as usize;
+                out[n] = (self.cell_start[cell], self.cell_start[cell + 1]);
+                boxes[n] = self.bounds[cell];
+                n += 1;
+            }
+        }
+        n
+    }
+
     /// Calls `f(j)` for every sorted point j within `radius` (≤ cell size) of `p`.
     pub fn for_each_within(&self, points: &[Vec3], p: Vec3, radius: f32, mut f: impl FnMut(usize)) {
         let mut ranges = [(0, 0); 27];
@@ -382,6 +428,46 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn cell_bounds_are_the_smallest_boxes_around_the_cells_points() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut pts: Vec<Vec3> = (0..500)
+            .map(|_| {
+                let mut v = [0.0f32; 3];
+                for c in &mut v {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    *c = (x >> 40) as f32 / (1u64 << 24) as f32 * 0.5 - 0.2;
+                }
+                Vec3::from(v)
+            })
+            .collect();
+        let mut grid = CellGrid::new(0.1);
+        grid.build(&mut pts);
+        grid.compute_bounds(&pts);
+        let (mut ranges, mut plain) = ([(0, 0); 27], [(0, 0); 27]);
+        let mut boxes = [(Vec3::ZERO, Vec3::ZERO); 27];
+        for c in [IVec3::ZERO, IVec3::new(2, -1, 1), IVec3::new(-3, 0, 0)] {
+            let keys = neighbor_keys(c);
+            let n = grid.neighborhood_bounded(&keys, &mut ranges, &mut boxes);
+            // the same cells as the plain look-up
+            assert_eq!(n, grid.neighborhood_of(&keys, &mut plain));
+            assert_eq!(ranges[..n], plain[..n]);
+            for (&(a, b), &(lo, hi)) in ranges[..n].iter().zip(&boxes[..n]) {
+                let cell = &pts[a as usize..b as usize];
+                // every point inside, and each face touched by one
+                assert!(cell.iter().all(|p| p.cmpge(lo).all() && p.cmple(hi).all()));
+                let min = cell.iter().fold(Vec3::INFINITY, |m, p| m.min(*p));
+                let max = cell.iter().fold(Vec3::NEG_INFINITY, |m, p| m.max(*p));
+                assert_eq!((min, max), (lo, hi));
+            }
+        }
+        // a rebuild forgets the bounds (they must be computed again)
+        grid.build_sorted(&pts);
+        assert!(grid.bounds.is_empty());
     }
 
     #[test]

@@ -13,8 +13,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
-/// Particles per chunk of the neighbour lists.
-pub const CHUNK: usize = 256;
+/// Particles per chunk of the neighbour lists, the unit of work every per-particle pass hands
+/// to a thread: small enough that the report's 2,000 particles make 16 chunks for two threads
+/// to share (with 256, two threads waited on each other; `docs/performance.md`).
+pub const CHUNK: usize = 128;
 
 /// Particles closer than this fraction of h count as coincident: their kernel gradient is
 /// replaced by one along a direction picked from the pair, so pressure can separate them.
@@ -227,6 +229,9 @@ impl NeighborLists {
                         boundary_motion_rate,
                     ),
                 )| {
+                    // the constants in locals, not read through the closure's references
+                    // (which the pushes below make the compiler reload per candidate)
+                    let (kernel, h2, volume, coincident2) = (*kernel, h2, volume, coincident2);
                     let first = ci * CHUNK;
                     chunk.boundary_read = 0;
                     chunk.fluid.clear();
@@ -238,6 +243,8 @@ impl NeighborLists {
                     let mut fluid_cells = [(0u32, 0u32); 27];
                     // static cells, then kinematic cells
                     let mut boundary_cells = [(0u32, 0u32); 54];
+                    // the smallest box around each of those cells' particles
+                    let mut boundary_boxes = [(Vec3::ZERO, Vec3::ZERO); 54];
                     let (mut nf, mut nb) = (0, 0);
                     let mut last_key = u64::MAX;
                     for local in 0..density.len() {
@@ -251,8 +258,16 @@ impl NeighborLists {
                             nf = grid.neighborhood_of(&keys, &mut fluid_cells);
                             nb = 0;
                             if has_boundary {
-                                nb = b_grid.neighborhood_of(&keys, &mut boundary_cells);
-                                let nk = k_grid.neighborhood_of(&keys, &mut boundary_cells[nb..]);
+                                nb = b_grid.neighborhood_bounded(
+                                    &keys,
+                                    &mut boundary_cells,
+                                    &mut boundary_boxes,
+                                );
+                                let nk = k_grid.neighborhood_bounded(
+                                    &keys,
+                                    &mut boundary_cells[nb..],
+                                    &mut boundary_boxes[nb..],
+                                );
                                 for to in &mut boundary_cells[nb..nb + nk] {
                                     *to = (to.0 + k_offset, to.1 + k_offset);
                                 }
@@ -304,7 +319,7 @@ impl NeighborLists {
                             let grad = if r2 > coincident2 {
                                 grad
                             } else {
-                                coincident_gradient(kernel, i, j, coincident)
+                                coincident_gradient(&kernel, i, j, coincident)
                             };
                             grad_sum += grad * volume;
                             grad_sq += grad.length_squared();
@@ -316,7 +331,14 @@ impl NeighborLists {
                         let mut neighbors = m as u32;
                         let (mut b_grad, mut b_rate) = (Vec3::ZERO, 0.0);
                         let mut m = 0;
-                        for &(a, b) in &boundary_cells[..nb] {
+                        for (&(a, b), &(lo, hi)) in
+                            boundary_cells[..nb].iter().zip(&boundary_boxes[..nb])
+                        {
+                            // a cell whose particles all lie h or farther away (a wall's
+                            // patch that passes by) holds no neighbour: skip its candidates
+                            if (lo - xi).max(xi - hi).max(Vec3::ZERO).length_squared() >= h2 {
+                                continue;
+                            }
                             let a = a as usize;
                             for (k, xb) in b_pos[a..b as usize].iter().enumerate() {
                                 let r2 = (xi - *xb).length_squared();
