@@ -42,7 +42,11 @@
 use super::{Effect, EffectContext, EffectKind, bytes_of, sized};
 use crate::kernel::Kernel;
 use glam::Vec3;
+use rayon::prelude::*;
 use std::f32::consts::PI;
+
+/// Element-wise passes are split into pieces of at least this many particles.
+const MIN_LEN: usize = 2048;
 
 /// λ: weight of the cohesion and adhesion terms against the curvature term (see the module
 /// documentation).
@@ -91,12 +95,29 @@ impl CohesionKernel {
             self.k * (2.0 * a3 - self.tail)
         }
     }
+
+    /// C(r)/r, what the force multiplies x_ij by: without a division for h/2 < r ≤ h (most
+    /// neighbours), where it is 32/(π h⁹) (h−r)³r².
+    #[inline]
+    pub fn c_over_r(&self, r: f32) -> f32 {
+        if r > self.h || r <= 0.0 {
+            return 0.0;
+        }
+        let d = self.h - r;
+        let b = d * d * d * r * r;
+        if 2.0 * r > self.h {
+            self.k * b
+        } else {
+            self.k * (2.0 * b - self.tail / r)
+        }
+    }
 }
 
 /// The adhesion kernel A(r) of Akinci et al. 2013 (eq. 7), support radius h.
 #[derive(Debug, Clone, Copy)]
 pub struct AdhesionKernel {
     h: f32,
+    inv_h: f32,
     k: f32,
 }
 
@@ -105,6 +126,7 @@ impl AdhesionKernel {
     pub fn new(h: f32) -> Self {
         Self {
             h,
+            inv_h: 1.0 / h,
             k: 0.007 / h.powf(3.25),
         }
     }
@@ -115,7 +137,7 @@ impl AdhesionKernel {
         if r > self.h || 2.0 * r <= self.h {
             return 0.0;
         }
-        let s = -4.0 * r * r / self.h + 6.0 * r - 2.0 * self.h;
+        let s = -4.0 * r * r * self.inv_h + 6.0 * r - 2.0 * self.h;
         self.k * s.max(0.0).sqrt().sqrt()
     }
 }
@@ -128,6 +150,8 @@ pub struct SurfaceTension {
     /// Adhesion to boundary particles, as the surface tension (N/m) of the same strength.
     pub adhesion: f32,
     normals: Vec<Vec3>,
+    /// 1/ρ̂ of every particle: the normals' sum multiplies instead of dividing per pair.
+    inv_density: Vec<f32>,
 }
 
 impl SurfaceTension {
@@ -137,6 +161,7 @@ impl SurfaceTension {
             surface_tension,
             adhesion,
             normals: Vec::new(),
+            inv_density: Vec::new(),
         }
     }
 
@@ -171,11 +196,18 @@ impl Effect for SurfaceTension {
         let b = ctx.boundary;
         let (b_pos, b_vol) = (&b.position, &b.volume);
         let normals: &[Vec3] = if gamma > 0.0 {
+            let inv_density = sized(&mut self.inv_density, ctx.len());
+            inv_density
+                .par_iter_mut()
+                .with_min_len(MIN_LEN)
+                .zip(density.par_iter())
+                .for_each(|(inv, &rho)| *inv = 1.0 / rho);
+            let inv_density: &[f32] = inv_density;
             let normals = sized(&mut self.normals, ctx.len());
             ctx.neighbors.par_update(normals, |_i, fluid, _b, n_i| {
                 let mut sum = Vec3::ZERO;
                 for n in fluid {
-                    sum += n.grad / density[n.index as usize];
+                    sum += n.grad * inv_density[n.index as usize];
                 }
                 *n_i = sum * (h * volume);
                 0.0
@@ -198,7 +230,7 @@ impl Effect for SurfaceTension {
                         let r = x_ij.length();
                         let mut f = n_i - normals[j];
                         if r > 1.0e-9 {
-                            f += x_ij * (weight * cohesion.c(r) / r);
+                            f += x_ij * (weight * cohesion.c_over_r(r));
                         }
                         st += f * k_ij;
                     }
@@ -222,7 +254,7 @@ impl Effect for SurfaceTension {
     }
 
     fn memory_bytes(&self) -> usize {
-        bytes_of(&self.normals)
+        bytes_of(&self.normals) + bytes_of(&self.inv_density)
     }
 }
 
@@ -250,5 +282,22 @@ mod tests {
         assert!(a.a(0.75 * h) > 0.0);
         assert!(a.a(0.75 * h) > a.a(0.55 * h) && a.a(0.75 * h) > a.a(0.95 * h));
         assert_eq!(a.a(1.01 * h), 0.0);
+    }
+
+    #[test]
+    fn cohesion_over_r_is_the_kernel_divided_by_r() {
+        let h = 0.01;
+        let c = CohesionKernel::new(h);
+        for k in 1..=120 {
+            let r = h * k as f32 / 100.0;
+            let want = c.c(r) / r;
+            let got = c.c_over_r(r);
+            let scale = (c.c(0.75 * h) / (0.75 * h)).abs();
+            assert!(
+                (got - want).abs() <= 1e-5 * scale,
+                "r = {r}: {got} against {want}"
+            );
+        }
+        assert_eq!(c.c_over_r(0.0), 0.0);
     }
 }
