@@ -45,9 +45,6 @@ use glam::Vec3;
 use rayon::prelude::*;
 use std::f32::consts::PI;
 
-/// Element-wise passes are split into pieces of at least this many particles.
-const MIN_LEN: usize = 2048;
-
 /// λ: weight of the cohesion and adhesion terms against the curvature term (see the module
 /// documentation).
 pub const COHESION_WEIGHT: f32 = 100.0;
@@ -199,7 +196,7 @@ impl Effect for SurfaceTension {
             let inv_density = sized(&mut self.inv_density, ctx.len());
             inv_density
                 .par_iter_mut()
-                .with_min_len(MIN_LEN)
+                .with_min_len(1024)
                 .zip(density.par_iter())
                 .for_each(|(inv, &rho)| *inv = 1.0 / rho);
             let inv_density: &[f32] = inv_density;
