@@ -48,6 +48,12 @@ pack() {
 }
 
 run() {
+  for b in sph teapot; do
+    if [ ! -s ".device/$b.gz" ]; then
+      echo "device_bench: .device/$b.gz is missing: run \`tools/device_bench.sh pack\` here and carry .device" >&2
+      exit 1
+    fi
+  done
   local out="${OUT:-$PWD/device-out}"
   mkdir -p "$out"
   local log="$out/log.txt"
