@@ -641,6 +641,18 @@ impl FluidWorld {
             .with_min_len(1024)
             .zip(self.particles.velocity.par_iter())
             .for_each(|(x, v)| *x += *v * dt);
+        // a solver's drift correction moves the particles without giving them its velocity
+        let shift = std::mem::take(&mut self.fields.position_shift);
+        if shift.len() == n {
+            self.particles
+                .position
+                .par_iter_mut()
+                .with_min_len(1024)
+                .zip(shift.par_iter())
+                .for_each(|(x, d)| *x += *d);
+        }
+        self.fields.position_shift = shift;
+        self.fields.position_shift.clear();
         if !self.colliders.is_empty() {
             stats.collider_contacts = resolve_particles(
                 &self.colliders,

@@ -541,10 +541,22 @@ impl Default for GameWaterOptions {
     }
 }
 
+/// `--mirror F` and `--drift` of the cup benches: the DFSPH solve's boundary factor and
+/// whether its density solve is split into pressure and drift
+/// ([`sph::solver::Dfsph::boundary_mirror`], [`sph::solver::Dfsph::drift_correction`]; unset:
+/// the solver's defaults).
+pub static CUP_SOLVE: std::sync::OnceLock<(Option<f32>, bool)> = std::sync::OnceLock::new();
+
 /// Sets the DFSPH solve of `w`'s solver (a world of another solver is left as it is).
 fn set_method(w: &mut FluidWorld, method: DfsphMethod) {
     if let Some(d) = w.dfsph_mut() {
         d.method = method;
+        if let Some(&(mirror, drift)) = CUP_SOLVE.get() {
+            if let Some(f) = mirror {
+                d.boundary_mirror = f;
+            }
+            d.drift_correction = drift;
+        }
     }
 }
 

@@ -36,8 +36,15 @@ pub static WALL_FACTOR: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
 /// ([`sph::solver::Dfsph::min_divergence_iterations`], [`sph::solver::Dfsph::warm_start_total`]).
 pub static SOLVE_OPTIONS: std::sync::OnceLock<(u32, bool)> = std::sync::OnceLock::new();
 
-/// Applies `--mirror`, `--div-min` and `--warm-total` to a DFSPH solve.
+/// `--drift` of `sph bench deep`: the conjugate gradient density solve split into pressure
+/// and drift ([`sph::solver::Dfsph::drift_correction`]).
+pub static DRIFT_CORRECTION: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+
+/// Applies `--mirror`, `--div-min`, `--warm-total` and `--drift` to a DFSPH solve.
 fn apply_options(d: &mut sph::solver::Dfsph) {
+    if let Some(&drift) = DRIFT_CORRECTION.get() {
+        d.drift_correction = drift;
+    }
     if let Some(&f) = WALL_FACTOR.get() {
         d.boundary_mirror = f;
     }
@@ -483,6 +490,7 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
     }
     let div_min = num("div-min", 1.0)? as u32;
     let _ = SOLVE_OPTIONS.set((div_min, get("warm-total").is_some()));
+    let _ = DRIFT_CORRECTION.set(get("drift").is_some());
     if let Some(scene) = get("trace").or_else(|| get("run")) {
         let scene = parse_scene(&scene)?;
         let method = parse_method(&get("method").unwrap_or_else(|| "cg".into()))?;

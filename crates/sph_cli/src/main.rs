@@ -7,8 +7,8 @@
 //! sph bench accuracy [--out DIR] [--quick] [--repeats N] [--only TEXT] [--no-progress]
 //! sph bench effects [--markdown PATH] [--repeats N] [--steps N] [--radius R] [--no-progress]
 //! sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
-//! sph bench boundary --rest [SECONDS] [--method M]
-//! sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N] [--method M]
+//! sph bench boundary --rest [SECONDS] [--method M] [--mirror F] [--drift]
+//! sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N] [--method M] [--mirror F] [--drift]
 //! sph bench gpu [--markdown PATH] [--steps N] [--budget SECONDS] [--no-cpu]
 //! sph            (no arguments: the bundled dam break, DFSPH)
 //! ```
@@ -60,12 +60,14 @@ const USAGE: &str = "usage:
   sph bench boundary [--markdown PATH] [--repeats N] [--steps N] [--no-progress]
   sph bench boundary --rest [SECONDS] [--method M]
   sph bench boundary --game-water [N,N...] [--warmup S] [--seconds S] [--repeats N] [--no-progress] [--method M]
-      (M: the DFSPH solve, jacobi (default), cg or pjacobi[-OMEGA])
+      (M: the DFSPH solve, jacobi (default), cg or pjacobi[-OMEGA]; --mirror F: cg's boundary factor;
+       --drift: cg's density solve split into pressure and drift, both options also on the --rest line)
   sph bench deep [--markdown PATH] [--quick] [--repeats N] [--methods jacobi,pjacobi-0.5,cg] [--only TEXT]
   sph bench deep --write-specs DIR | --trace|--run SCENE [--method M] [--radius R] [--dt S] [--t-end S] [--layers N]
   sph bench deep --hydro TOL_PCT [--method jacobi|pjacobi-OMEGA|cg]   (the hydrostatic tank: one-step and 100-step read-out)
   sph bench deep ... --mirror F   (boundary factor of the cg / pjacobi solves: 1 single wall term, 2 mirrored)
   sph bench deep ... --div-min N --warm-total   (fewest divergence iterations; cg / pjacobi density solve warm-started from both solves' kappa)
+  sph bench deep ... --drift                    (cg: density solve split into pressure and a drift correction that moves positions only)
   sph bench gpu [--markdown PATH] [--steps N] [--budget SECONDS] [--no-cpu]
   sph          (the bundled dam break with DFSPH)";
 
@@ -136,6 +138,8 @@ impl Args {
 /// The `--method` of the cup benches: a DFSPH solve (`jacobi`, the default, `cg`,
 /// `pjacobi[-OMEGA]`); the other solvers are refused by name.
 fn cup_method(args: &Args) -> Result<sph::solver::DfsphMethod, String> {
+    let mirror = args.number::<f32>("mirror", None)?;
+    let _ = sph_cli::boundary_bench::CUP_SOLVE.set((mirror, args.get("drift").is_some()));
     let Some(name) = args.get("method") else {
         return Ok(sph::solver::DfsphMethod::Jacobi);
     };
@@ -321,7 +325,7 @@ fn cmd_bench(args: &Args) -> Result<(), String> {
             sph_cli::accuracy::bench(&opts).map(|_| ())
         }
         Some("boundary") if args.get("rest").is_some() => {
-            args.check_known(&["rest", "method"])?;
+            args.check_known(&["rest", "method", "mirror", "drift"])?;
             let seconds = match args.get("rest") {
                 Some("true") => 4.0,
                 _ => args.number("rest", None)?.unwrap_or(4.0),
@@ -341,6 +345,8 @@ fn cmd_bench(args: &Args) -> Result<(), String> {
                 "repeats",
                 "no-progress",
                 "method",
+                "mirror",
+                "drift",
             ])?;
             let defaults = sph_cli::boundary_bench::GameWaterOptions::default();
             let particles = match args.get("game-water") {

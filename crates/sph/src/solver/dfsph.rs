@@ -38,6 +38,11 @@
 //!   hydrostatic within 5 %; its one-step read-out is 8–29 % high, outside
 //!   `tests/tests/hydrostatic.rs`'s bounds, so it is not the default (`docs/deep_water.md`).
 //!
+//!   With [`Dfsph::drift_correction`] its density solve is split into a pressure part (warm
+//!   started, blind to small over-densities) and a drift part whose correction moves the
+//!   particles instead of staying in their velocities: 4.9 instead of 8.6 density iterations
+//!   per step on a resting 20-layer column.
+//!
 //! κ is a pressure per density (a = −Jᵀκ does not contain the step), so reusing it after a
 //! change of step needs no (dt_old/dt_new)² rescaling.
 //! * [`DfsphMethod::ProjectedJacobi`]: the same warm start, Jacobi increments ω e_i α_i / dt² of
@@ -99,6 +104,14 @@ pub const DEFAULT_BOUNDARY_MIRROR: f32 = BOUNDARY_MIRROR;
 /// compressed than this (fraction; or the tolerance, if larger): the mean tolerance alone lets
 /// a particle in a corner of the tank reach 12 % while the mean is at 0.02 %.
 const PEAK_TOLERANCE: f32 = 0.02;
+
+/// Most over-density (fraction of ρ0) the drift part of a split density solve corrects by
+/// moving particles ([`Dfsph::drift_correction`]); the pressure part sees the rest, so an
+/// impact is stopped through the velocities as in the single solve. Without the bound the
+/// settling column's landing (1.8r gaps) was corrected through the positions and lost 1,209
+/// of its 8,000 particles; at 0.2 % the resting column took 5.6 iterations per step, at 0.1 %
+/// 4.5 (`docs/deep_water.md`, section 3.8).
+pub const DRIFT_CAP: f32 = 1.0e-3;
 
 /// Element-wise passes are split into pieces of at least this many particles.
 const MIN_LEN: usize = 2048;
@@ -165,6 +178,23 @@ pub struct Dfsph {
     /// (1: the wall term Ψ_b κ_i ∇W_ib; 2: the symmetric mirrored term, see
     /// [`BOUNDARY_MIRROR`]); the old Jacobi scheme always uses 1.
     pub boundary_mirror: f32,
+    /// Conjugate gradient only: split the density solve in two (default false). (a) The
+    /// pressure: the solve as usual, warm-started from the whole of last step's κ, but blind
+    /// to the particles' present over-density up to [`DRIFT_CAP`] (it sees
+    /// ρ/ρ0 − min(max(ρ/ρ0 − 1, 0), DRIFT_CAP) + dt ρ̇ − 1), so that in water at rest it only
+    /// stops compression and the pressure it finds is the stationary one; (b) the drift: the
+    /// compression left (the over-density included) is solved from κ = 0 by the same
+    /// iteration on a copy of the velocities, and the change it makes moves the particles
+    /// without staying in their velocities ([`crate::solver::Fields::position_shift`]), like
+    /// the density-invariance correction of two-step incompressible SPH (Hu & Adams 2007, "An
+    /// incompressible multi-phase SPH method"). Neither part has a minimum of iterations.
+    /// In a single solve the correction of a density error stays in the velocities, and the
+    /// next step's solve first has to stop it again: on the resting 20-layer column that costs
+    /// the single solve 8.6 density iterations per step and the split one 4.9, and the
+    /// hydrostatic tank passes at 0.05 % and 0.005 % (`docs/deep_water.md`, section 3.8). With
+    /// the single wall term it loses particles in hard impacts as the single solve does, and
+    /// the separation-speed guard ([`crate::guards`]) watches velocities, not this shift.
+    pub drift_correction: bool,
     /// DFSPH factors α_i of this step (see [`PressureSolver::prepare`]).
     factor: Vec<f32>,
     work: Box<Work>,
@@ -214,6 +244,10 @@ struct Work {
     push: Vec<Vec3>,
     /// Takes part in the solve (active set).
     active: Vec<bool>,
+    /// Velocities of the drift part of a split density solve, then the change it made.
+    drift_velocity: Vec<Vec3>,
+    /// κ of the drift part of a split density solve.
+    drift_kappa: Vec<f32>,
 }
 
 impl Work {
@@ -252,6 +286,7 @@ impl Dfsph {
             warm_start,
             method,
             boundary_mirror: DEFAULT_BOUNDARY_MIRROR,
+            drift_correction: false,
             factor: Vec::new(),
             work: Box::default(),
         }
@@ -351,6 +386,7 @@ fn apply_increment(
 }
 
 /// What a solve reads besides the buffers it writes.
+#[derive(Clone, Copy)]
 struct SolveInput<'a> {
     which: Solve,
     dt: f32,
@@ -365,6 +401,9 @@ struct SolveInput<'a> {
     max_iter: u32,
     /// The divergence solve leaves out particles below rest density (see [`ACTIVE_BELOW`]).
     dense_only: bool,
+    /// The density solve sees min(ρ/ρ0, 1) instead of ρ/ρ0: the pressure part of a split
+    /// solve (see [`Dfsph::drift_correction`]).
+    without_overdensity: bool,
 }
 
 impl SolveInput<'_> {
@@ -381,7 +420,16 @@ impl SolveInput<'_> {
     fn predicted(&self, i: usize, fluid: &[Neighbor], v: &[Vec3]) -> f32 {
         let rate = density_rate(i, fluid, v, self.volume, self.walls);
         match self.which {
-            Solve::Density => self.density[i] + self.dt * rate - 1.0,
+            Solve::Density => {
+                let density = match self.without_overdensity {
+                    true => {
+                        let excess = (self.density[i] - 1.0).max(0.0);
+                        self.density[i] - excess.min(DRIFT_CAP)
+                    }
+                    false => self.density[i],
+                };
+                density + self.dt * rate - 1.0
+            }
             Solve::Divergence => {
                 if self.eligible(i) {
                     self.dt * rate
@@ -519,6 +567,7 @@ fn solve_cg(
         product,
         push,
         active,
+        ..
     } = work;
     input.predict_all(error, velocity);
     let (mut mean, mut peak) = compression(error, kappa);
@@ -666,6 +715,43 @@ fn solve_cg(
             return (iterations, mean);
         }
     }
+}
+
+/// The density solve in two parts, pressure and drift (see [`Dfsph::drift_correction`]);
+/// leaves the drift part's velocity change in `work.drift_velocity`.
+fn solve_cg_split(
+    input: &SolveInput<'_>,
+    kappa: &mut [f32],
+    velocity: &mut [Vec3],
+    work: &mut Work,
+    warm_start: bool,
+) -> (u32, f32) {
+    let pressure = SolveInput {
+        without_overdensity: true,
+        min_iter: 0,
+        ..*input
+    };
+    let (pressure_iterations, _) = solve_cg(&pressure, kappa, velocity, work, warm_start);
+    let mut drift_velocity = std::mem::take(&mut work.drift_velocity);
+    let mut drift_kappa = std::mem::take(&mut work.drift_kappa);
+    drift_velocity.clear();
+    drift_velocity.extend_from_slice(velocity);
+    drift_kappa.clear();
+    drift_kappa.resize(velocity.len(), 0.0);
+    let drift = SolveInput {
+        min_iter: 0,
+        ..*input
+    };
+    let (drift_iterations, error) =
+        solve_cg(&drift, &mut drift_kappa, &mut drift_velocity, work, false);
+    drift_velocity
+        .par_iter_mut()
+        .with_min_len(MIN_LEN)
+        .zip(velocity.par_iter())
+        .for_each(|(u, v)| *u -= *v);
+    work.drift_velocity = drift_velocity;
+    work.drift_kappa = drift_kappa;
+    (pressure_iterations + drift_iterations, error)
 }
 
 impl Dfsph {
@@ -819,6 +905,7 @@ impl Dfsph {
             min_iter,
             max_iter,
             dense_only: self.method != DfsphMethod::Jacobi,
+            without_overdensity: false,
         };
         self.work.resize(n);
         let (iterations, error) = match self.method {
@@ -831,6 +918,15 @@ impl Dfsph {
                 self.warm_start,
                 omega,
             ),
+            DfsphMethod::ConjugateGradient if which == Solve::Density && self.drift_correction => {
+                let solved =
+                    solve_cg_split(&input, kappa, ctx.velocity, &mut self.work, self.warm_start);
+                let dt = ctx.dt;
+                let shift = &mut ctx.fields.position_shift;
+                shift.clear();
+                shift.extend(self.work.drift_velocity.iter().map(|u| *u * dt));
+                solved
+            }
             DfsphMethod::ConjugateGradient => {
                 solve_cg(&input, kappa, ctx.velocity, &mut self.work, self.warm_start)
             }

@@ -12,7 +12,8 @@ mod muller2003;
 mod wcsph;
 
 pub use dfsph::{
-    BOUNDARY_MIRROR, DEFAULT_BOUNDARY_MIRROR, DENSITY_KAPPA, DIVERGENCE_KAPPA, Dfsph, DfsphMethod,
+    BOUNDARY_MIRROR, DEFAULT_BOUNDARY_MIRROR, DENSITY_KAPPA, DIVERGENCE_KAPPA, DRIFT_CAP, Dfsph,
+    DfsphMethod,
 };
 pub use muller2003::Muller2003;
 pub use wcsph::Wcsph;
@@ -55,6 +56,10 @@ pub struct Fields {
     /// Velocities before the pressure solve, for the separation-speed guard (see
     /// [`crate::guards`]).
     pub velocity_before: Vec<Vec3>,
+    /// Displacement a solver adds to the positions at the end of the step without changing
+    /// the velocities (m): DFSPH's drift correction ([`crate::solver::Dfsph::drift_correction`]).
+    /// Empty when the solver leaves none; the world applies it once and empties it.
+    pub position_shift: Vec<Vec3>,
 }
 
 impl Fields {
