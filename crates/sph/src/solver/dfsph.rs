@@ -40,7 +40,7 @@
 //!
 //!   With [`Dfsph::drift_correction`] its density solve is split into a pressure part (warm
 //!   started, blind to small over-densities) and a drift part whose correction moves the
-//!   particles instead of staying in their velocities: 4.9 instead of 8.6 density iterations
+//!   particles instead of staying in their velocities: 4.9 instead of 8.4 density iterations
 //!   per step on a resting 20-layer column.
 //!
 //! κ is a pressure per density (a = −Jᵀκ does not contain the step), so reusing it after a
@@ -190,7 +190,7 @@ pub struct Dfsph {
     /// incompressible multi-phase SPH method"). Neither part has a minimum of iterations.
     /// In a single solve the correction of a density error stays in the velocities, and the
     /// next step's solve first has to stop it again: on the resting 20-layer column that costs
-    /// the single solve 8.6 density iterations per step and the split one 4.9, and the
+    /// the single solve 8.4 density iterations per step and the split one 4.9, and the
     /// hydrostatic tank passes at 0.05 % and 0.005 % (`docs/deep_water.md`, section 3.8). With
     /// the single wall term it loses particles in hard impacts as the single solve does, and
     /// the separation-speed guard ([`crate::guards`]) watches velocities, not this shift.
@@ -401,8 +401,9 @@ struct SolveInput<'a> {
     max_iter: u32,
     /// The divergence solve leaves out particles below rest density (see [`ACTIVE_BELOW`]).
     dense_only: bool,
-    /// The density solve sees min(ρ/ρ0, 1) instead of ρ/ρ0: the pressure part of a split
-    /// solve (see [`Dfsph::drift_correction`]).
+    /// The density solve sees ρ/ρ0 less its over-density up to [`DRIFT_CAP`],
+    /// ρ/ρ0 − min(max(ρ/ρ0 − 1, 0), DRIFT_CAP): the pressure part of a split solve (see
+    /// [`Dfsph::drift_correction`]).
     without_overdensity: bool,
 }
 
