@@ -54,7 +54,7 @@
 //! Every iteration of every method costs the same two passes over the neighbour lists (Jᵀ of a
 //! vector, J of a velocity-like vector) and a few element-wise passes.
 
-use super::{PressureSolver, StepContext};
+use super::{Fields, PressureSolver, StepContext};
 use crate::kernel::Kernel;
 use crate::neighbors::{Neighbor, NeighborLists};
 use glam::Vec3;
@@ -244,7 +244,7 @@ struct Work {
     push: Vec<Vec3>,
     /// Takes part in the solve (active set).
     active: Vec<bool>,
-    /// Velocities of the drift part of a split density solve, then the change it made.
+    /// Velocities of the drift part of a split density solve.
     drift_velocity: Vec<Vec3>,
     /// κ of the drift part of a split density solve.
     drift_kappa: Vec<f32>,
@@ -719,13 +719,14 @@ fn solve_cg(
 }
 
 /// The density solve in two parts, pressure and drift (see [`Dfsph::drift_correction`]);
-/// leaves the drift part's velocity change in `work.drift_velocity`.
+/// writes the drift part's displacement, dt times its velocity change, to `shift`.
 fn solve_cg_split(
     input: &SolveInput<'_>,
     kappa: &mut [f32],
     velocity: &mut [Vec3],
     work: &mut Work,
     warm_start: bool,
+    shift: &mut Vec<Vec3>,
 ) -> (u32, f32) {
     let pressure = SolveInput {
         without_overdensity: true,
@@ -745,11 +746,13 @@ fn solve_cg_split(
     };
     let (drift_iterations, error) =
         solve_cg(&drift, &mut drift_kappa, &mut drift_velocity, work, false);
-    drift_velocity
+    shift.clear();
+    shift.resize(velocity.len(), Vec3::ZERO);
+    shift
         .par_iter_mut()
         .with_min_len(MIN_LEN)
-        .zip(velocity.par_iter())
-        .for_each(|(u, v)| *u -= *v);
+        .zip(drift_velocity.par_iter().zip(velocity.par_iter()))
+        .for_each(|(x, (u, v))| *x = (*u - *v) * input.dt);
     work.drift_velocity = drift_velocity;
     work.drift_kappa = drift_kappa;
     (pressure_iterations + drift_iterations, error)
@@ -888,17 +891,25 @@ impl Dfsph {
                 *k = k.max(0.0) + d.max(0.0);
             }
         }
-        let fields = &*ctx.fields;
+        // the split solve writes the shift while the input reads the other fields
+        let Fields {
+            density,
+            neighbor_count,
+            boundary_gradient_sum,
+            boundary_motion_rate,
+            position_shift,
+            ..
+        } = &mut *ctx.fields;
         let input = SolveInput {
             which,
             dt: ctx.dt,
             volume: ctx.volume,
-            density: &fields.density,
+            density,
             factor: &self.factor,
-            count: &fields.neighbor_count,
+            count: neighbor_count,
             walls: WallTerms {
-                grad: &fields.boundary_gradient_sum,
-                rate: &fields.boundary_motion_rate,
+                grad: boundary_gradient_sum,
+                rate: boundary_motion_rate,
                 factor: self.boundary_mirror,
             },
             neighbors: ctx.neighbors,
@@ -920,13 +931,14 @@ impl Dfsph {
                 omega,
             ),
             DfsphMethod::ConjugateGradient if which == Solve::Density && self.drift_correction => {
-                let solved =
-                    solve_cg_split(&input, kappa, ctx.velocity, &mut self.work, self.warm_start);
-                let dt = ctx.dt;
-                let shift = &mut ctx.fields.position_shift;
-                shift.clear();
-                shift.extend(self.work.drift_velocity.iter().map(|u| *u * dt));
-                solved
+                solve_cg_split(
+                    &input,
+                    kappa,
+                    ctx.velocity,
+                    &mut self.work,
+                    self.warm_start,
+                    position_shift,
+                )
             }
             DfsphMethod::ConjugateGradient => {
                 solve_cg(&input, kappa, ctx.velocity, &mut self.work, self.warm_start)
