@@ -1,82 +1,86 @@
-//! A tank of water at rest: DFSPH settles it to the requested density error, and the pressure
-//! at the bottom is within 5 % of ρ g h (hydrostatics, the analytic reference).
+//! A tank of water at rest: DFSPH settles it to the requested density error, and its pressure
+//! is hydrostatic (gradient ρ0 g, bottom pressure ρ0 g h; the analytic reference).
 
 use sph::prelude::*;
+use sph_test_support::hydrostatic::{SettledProfile, settled_profile};
 
 #[test]
 fn hydrostatic_tank_settles_and_bottom_pressure_is_rho_g_h() {
     hydrostatic_tank(0.005, 0.05);
 }
 
-/// At a game's tolerance (0.05 %) the pressure is not converged: measured, the gradient is
-/// 0.85 and the bottom pressure 0.78 of hydrostatics. Reported is the pressure both DFSPH
-/// solves applied; the density solve's share alone was 0.71 and 0.65 here, outside this bound.
+/// At a game's tolerance (0.05 %) one step's pressure is far from converged (measured, a
+/// single step's gradient read 0.67–1.04 of ρ0 g over the four starts, and as low as 0.40 in
+/// other runs), but what both DFSPH solves apply holds the water up: averaged over steps and
+/// starts it reads 1.043 / 1.044. Its starts' averages scatter about twice as wide as at
+/// 0.005 % (eight starts: 1.019–1.068 against 1.025–1.050), so the bound is 10 %.
 #[test]
 fn hydrostatic_pressure_at_a_loose_tolerance_is_what_both_solves_applied() {
-    hydrostatic_tank(0.05, 0.25);
+    hydrostatic_tank(0.05, 0.10);
 }
 
-/// Settles the tank with DFSPH at `tolerance_pct` and checks the pressure gradient and the
-/// bottom pressure against ρ g h, within the fraction `bound`.
+/// Starts the tank of `sph_test_support::hydrostatic` on the lattice and from three jittered
+/// lattices, settles each with DFSPH at `tolerance_pct` and averages its pressure profile over
+/// the last 100 steps. The gradient and the bottom pressure, averaged over the four starts,
+/// must be within the fraction `bound` of ρ0 g and ρ0 g h.
+///
+/// One step's read-out is a poor estimate: rounding alone (a reordered sum, a start moved by
+/// 10⁻³ spacings) moved the 0.005 % tank's one-step gradient between 0.96 and 1.07 and its
+/// 100-step average between 1.025 and 1.050 (eight starts, `sph bench deep --hydro 0.005
+/// --method jacobi --seeds 8`: mean 1.039, the discretisation's own bias; measured here 1.037
+/// / 1.040 over the four starts; `docs/performance.md`).
 fn hydrostatic_tank(tolerance_pct: f32, bound: f64) {
-    // 10 x 15 x 10 particles, two spacings from the walls of a tank 13 spacings wide
-    let (mut world, size) = sph_test_support::hydrostatic::tank(tolerance_pct);
-    let (r, d) = (world.settings().particle_radius, world.settings().spacing());
-    let n0 = world.len();
-    let mut errors = Vec::new();
-    for _ in 0..1200 {
-        let s = world.step(0.002);
-        errors.push(s.density_error_avg);
-    }
-    assert_eq!(world.len(), n0, "no particle lost");
-    // settled: the mean density error over the last 100 steps is at the tolerance
-    let tail = &errors[errors.len() - 100..];
-    let mean_err = tail.iter().sum::<f32>() / tail.len() as f32;
-    assert!(
-        mean_err * 100.0 <= tolerance_pct,
-        "mean density error {:.4}% above {tolerance_pct}%",
-        mean_err * 100.0
-    );
-
-    // Pressure against depth, away from the side walls, fitted on the layers above the bottom
-    // one (they carry an artefact of the Akinci pressure mirroring, measured about 9 % high)
-    // and extrapolated to it: its slope must be ρ g and its value at the bottom ρ g h
+    const STARTS: u64 = 4;
+    let runs: Vec<SettledProfile> = (0..STARTS)
+        .map(|k| settled_profile(tolerance_pct, (k > 0).then_some(k), 100, |_| {}))
+        .collect();
+    let (world, _) = sph_test_support::hydrostatic::tank(tolerance_pct);
+    let r = world.settings().particle_radius;
     let g = 9.81;
-    let profile = sph_test_support::hydrostatic::pressure_profile(
-        world.positions(),
-        world.pressures(),
-        size,
-        d,
-        1000.0,
-        g,
-    );
-    let (n, bottom_count) = (profile.fitted, profile.bottom_layer);
+    for (k, run) in runs.iter().enumerate() {
+        let last = run.last.expect("a profile read");
+        eprintln!(
+            "start {k}: gradient {:.4} (last step {:.4}), bottom {:.4} (last step {:.4}), \
+             mean error {:.5} %, {:.2} iterations, max speed {:.3} m/s",
+            run.slope_ratio,
+            last.slope_ratio,
+            run.bottom_ratio,
+            last.bottom_ratio,
+            run.mean_error * 100.0,
+            run.iterations,
+            run.max_speed
+        );
+        assert_eq!(run.lost, 0, "start {k}: no particle lost");
+        // settled: the mean density error over the last 100 steps is at the tolerance
+        assert!(
+            run.mean_error * 100.0 <= f64::from(tolerance_pct),
+            "start {k}: mean density error {:.4}% above {tolerance_pct}%",
+            run.mean_error * 100.0
+        );
+        assert!(
+            last.fitted >= 50 && last.bottom_layer >= 16,
+            "start {k}: layers found: {} {}",
+            last.fitted,
+            last.bottom_layer
+        );
+        // at rest: no particle faster than 5 % of the shallow-water wave speed sqrt(g h)
+        let depth = last.surface - last.bottom + r;
+        assert!(
+            run.max_speed < 0.05 * (g * depth).sqrt(),
+            "start {k}: not at rest: max speed {}",
+            run.max_speed
+        );
+    }
+    let mean = |f: fn(&SettledProfile) -> f64| runs.iter().map(f).sum::<f64>() / STARTS as f64;
+    let (slope, bottom) = (mean(|r| r.slope_ratio), mean(|r| r.bottom_ratio));
+    eprintln!("over {STARTS} starts: gradient {slope:.4} of ρ0 g, bottom {bottom:.4} of ρ0 g h");
     assert!(
-        n >= 50 && bottom_count >= 16,
-        "layers found: {n} {bottom_count}"
-    );
-    let (slope, slope_ratio, bottom_ratio) =
-        (profile.slope, profile.slope_ratio, profile.bottom_ratio);
-    eprintln!(
-        "dp/dy = {slope:.1} Pa/m (ratio to -rho g {slope_ratio:.4}); bottom: fitted {:.1} Pa, \
-         rho g h {:.1} Pa (ratio {bottom_ratio:.4}); wall-adjacent layer itself: ratio {:.4}",
-        profile.fitted_bottom, profile.expected_bottom, profile.raw_bottom_ratio
+        (slope - 1.0).abs() < bound,
+        "pressure gradient ratio {slope}"
     );
     assert!(
-        (slope_ratio - 1.0).abs() < bound,
-        "pressure gradient ratio {slope_ratio}"
-    );
-    assert!(
-        (bottom_ratio - 1.0).abs() < bound,
-        "bottom pressure ratio {bottom_ratio}"
-    );
-    // at rest: no particle faster than 5 % of the shallow-water wave speed sqrt(g h)
-    let depth = profile.surface - profile.bottom + r;
-    let s = *world.last_stats();
-    assert!(
-        s.max_speed < 0.05 * (g * depth).sqrt(),
-        "not at rest: max speed {}",
-        s.max_speed
+        (bottom - 1.0).abs() < bound,
+        "bottom pressure ratio {bottom}"
     );
 }
 

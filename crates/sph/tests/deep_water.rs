@@ -73,85 +73,86 @@ fn conjugate_gradient_tank_comes_to_rest_with_hydrostatic_pressure() {
     );
 }
 
-/// Runs the tank of [`conjugate_gradient_tank_comes_to_rest_with_hydrostatic_pressure`] at the
-/// density tolerance `tol_pct` with the conjugate gradient solve, the single wall term and,
-/// if `drift`, the density solve split into pressure and drift; returns the pressure read-out
-/// of the last step, the rms speed and the density iterations per step over the last 100
-/// steps (the water at rest) and √(g h).
-fn tank_run(
-    tol_pct: f32,
-    drift: bool,
-) -> (
-    sph_test_support::hydrostatic::PressureProfile,
-    f64,
-    f64,
-    f64,
-) {
-    let (mut world, size) = sph_test_support::hydrostatic::tank(tol_pct);
-    let (r, d) = (world.settings().particle_radius, world.settings().spacing());
-    let g = 9.81f32;
-    {
+/// What [`tank_run`] measured over the last 100 steps of the settled tank.
+struct TankRun {
+    /// Pressure gradient over ρ0 g, averaged over the steps.
+    gradient: f64,
+    /// Bottom pressure over ρ0 g h, averaged over the steps.
+    bottom: f64,
+    /// Rms speed (m/s), averaged over the steps.
+    rms: f64,
+    /// Density iterations per step.
+    iterations: f64,
+    /// √(g h) (m/s).
+    scale: f64,
+    /// Particles lost over the run.
+    lost: usize,
+}
+
+/// Runs the tank of [`conjugate_gradient_tank_comes_to_rest_with_hydrostatic_pressure`],
+/// started on the lattice (`seed` `None`) or jittered off it, at the density tolerance
+/// `tol_pct` with the conjugate gradient solve, the single wall term and, if `drift`, the
+/// density solve split into pressure and drift.
+fn tank_run(tol_pct: f32, drift: bool, seed: Option<u64>) -> TankRun {
+    let settled = sph_test_support::hydrostatic::settled_profile(tol_pct, seed, 100, |world| {
         let dfsph = world.dfsph_mut().expect("DFSPH");
         dfsph.method = DfsphMethod::ConjugateGradient;
         dfsph.boundary_mirror = 1.0;
         dfsph.drift_correction = drift;
+    });
+    let p = settled.last.expect("a profile read");
+    let depth = f64::from(p.surface - p.bottom) + 0.02;
+    TankRun {
+        gradient: settled.slope_ratio,
+        bottom: settled.bottom_ratio,
+        rms: settled.rms_speed,
+        iterations: settled.iterations,
+        scale: (9.81 * depth).sqrt(),
+        lost: settled.lost,
     }
-    let n0 = world.len();
-    let (mut rms, mut iterations) = (0.0f64, 0u64);
-    let steps = 1200;
-    for s in 0..steps {
-        let st = world.step(0.002);
-        if s >= steps - 100 {
-            iterations += st.pressure_iterations as u64;
-            let v = world.velocities();
-            let mean_sq = v.iter().map(|v| v.length_squared() as f64).sum::<f64>() / v.len() as f64;
-            rms += mean_sq.sqrt() / 100.0;
-        }
-    }
-    assert_eq!(world.len(), n0, "no particle lost");
-    let p = sph_test_support::hydrostatic::pressure_profile(
-        world.positions(),
-        world.pressures(),
-        size,
-        d,
-        1000.0,
-        g,
-    );
-    let depth = p.surface - p.bottom + r;
-    let scale = (g * depth).sqrt() as f64;
-    (p, rms, iterations as f64 / 100.0, scale)
 }
 
 /// The split density solve (`Dfsph::drift_correction`): the correction of each step's density
 /// errors moves the particles instead of staying in their velocities, so the next solve starts
-/// from the stationary pressure. On the tank at 0.005 % its pressure at the last step is
-/// hydrostatic within the 5 % of `tests/tests/hydrostatic.rs` (measured 1.033 ρ0 g gradient,
-/// 1.035 ρ0 g h bottom) and the water rests, in fewer iterations than the single solve once
-/// at rest (measured 3.5 against 5.7 per step over the last 100 steps; over the whole run,
-/// settling from the fill included, 13.8 against 10.3); the single solve's one-step read-out is also within
-/// 5 % at this tolerance (1.003 / 0.986) but not at 0.05 % (−0.22 / 0.28, where the split one
-/// reads 1.01 / 1.05).
+/// from the stationary pressure. On the tank at 0.005 %, started on the lattice and from three
+/// jittered lattices, every start loses nothing and rests, the pressure averaged over the last
+/// 100 steps and the starts is hydrostatic within the 5 % of `tests/tests/hydrostatic.rs`, and
+/// once at rest it takes fewer density iterations per step than the single solve. How many
+/// varies with the start: measured over six starts 2.0–5.9 per step (mean 4.4) against the
+/// single solve's 5.4–6.7 (mean 6.0), over these four 3.8 against 5.6.
 #[test]
 fn split_density_solve_rests_hydrostatic_in_fewer_iterations() {
-    let (p, rms, iterations, scale) = tank_run(0.005, true);
-    let (_, single_rms, single_iterations, _) = tank_run(0.005, false);
+    const STARTS: u64 = 4;
+    let seeds = || (0..STARTS).map(|k| (k > 0).then_some(k));
+    let split: Vec<TankRun> = seeds().map(|s| tank_run(0.005, true, s)).collect();
+    let single: Vec<TankRun> = seeds().map(|s| tank_run(0.005, false, s)).collect();
+    for (k, (a, b)) in split.iter().zip(&single).enumerate() {
+        eprintln!(
+            "start {k}: split gradient {:.3} ρ0 g, bottom {:.3} ρ0 g h, rms speed {:.4} m/s, \
+             {:.2} iterations per step; single solve: rms {:.4} m/s, {:.2} iterations per step",
+            a.gradient, a.bottom, a.rms, a.iterations, b.rms, b.iterations
+        );
+        assert_eq!(a.lost, 0, "start {k}: no particle lost");
+        assert!(
+            a.rms < 0.02 * a.scale,
+            "start {k}: not at rest: rms speed {:.4} m/s",
+            a.rms
+        );
+    }
+    let mean = |runs: &[TankRun], f: fn(&TankRun) -> f64| {
+        runs.iter().map(f).sum::<f64>() / runs.len() as f64
+    };
+    let (gradient, bottom) = (mean(&split, |r| r.gradient), mean(&split, |r| r.bottom));
+    let (iterations, single_iterations) = (
+        mean(&split, |r| r.iterations),
+        mean(&single, |r| r.iterations),
+    );
     eprintln!(
-        "split: gradient {:.3} ρ0 g, bottom {:.3} ρ0 g h, rms speed {rms:.4} m/s, {iterations:.2} \
-         iterations per step; single solve: rms {single_rms:.4} m/s, {single_iterations:.2} \
-         iterations per step",
-        p.slope_ratio, p.bottom_ratio
+        "over {STARTS} starts: gradient {gradient:.3}, bottom {bottom:.3}; {iterations:.2} \
+         against {single_iterations:.2} iterations per step"
     );
-    assert!(
-        (p.slope_ratio - 1.0).abs() < 0.05,
-        "gradient {}",
-        p.slope_ratio
-    );
-    assert!(
-        (p.bottom_ratio - 1.0).abs() < 0.05,
-        "bottom {}",
-        p.bottom_ratio
-    );
-    assert!(rms < 0.02 * scale, "not at rest: rms speed {rms:.4} m/s");
+    assert!((gradient - 1.0).abs() < 0.05, "gradient {gradient}");
+    assert!((bottom - 1.0).abs() < 0.05, "bottom {bottom}");
     assert!(
         iterations < 0.8 * single_iterations,
         "split {iterations:.2} against single {single_iterations:.2} iterations per step"

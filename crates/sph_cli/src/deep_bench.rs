@@ -516,8 +516,35 @@ pub fn cli(get: &dyn Fn(&str) -> Option<String>) -> Result<(), String> {
         let Method::Dfsph(m) = method else {
             return Err("--hydro needs a DFSPH method".into());
         };
-        let res = hydrostatic_probe(m, tol)?;
-        println!("hydrostatic tank {} at {tol}%: {res:?}", method.name());
+        let seeds = num("seeds", 1.0)? as u64;
+        if seeds == 0 {
+            return Err("--seeds: at least one start".into());
+        }
+        let (mut slope, mut bottom) = (Vec::new(), Vec::new());
+        for k in 0..seeds {
+            // the first start is on the lattice, the others jittered off it
+            let seed = (k > 0).then_some(k);
+            let res = hydrostatic_probe(m, tol, seed)?;
+            println!(
+                "hydrostatic tank {} at {tol}% start {k}: {res:?}",
+                method.name()
+            );
+            slope.push(res.averaged_slope_ratio);
+            bottom.push(res.averaged_bottom_ratio);
+        }
+        if seeds > 1 {
+            let spread = |v: &[f64]| {
+                let mean = v.iter().sum::<f64>() / v.len() as f64;
+                let lo = v.iter().copied().fold(f64::MAX, f64::min);
+                let hi = v.iter().copied().fold(f64::MIN, f64::max);
+                format!("mean {mean:.4} (min {lo:.4}, max {hi:.4})")
+            };
+            println!(
+                "over {seeds} starts, 100-step averages: gradient {}, bottom {}",
+                spread(&slope),
+                spread(&bottom)
+            );
+        }
         return Ok(());
     }
     if let Some(dir) = get("write-specs") {
@@ -764,48 +791,40 @@ pub struct HydroResult {
 
 /// The tank of `tests/tests/hydrostatic.rs` (10 × 15 × 10 particles, r = 2 cm, two spacings
 /// from the walls of a tank 13 × 30 × 13 spacings, 1200 steps of 2 ms) solved by `method` at
-/// `tolerance_pct` (0.1 % divergence): the pressure profile against hydrostatics.
-pub fn hydrostatic_probe(method: DfsphMethod, tolerance_pct: f32) -> Result<HydroResult, String> {
-    let (mut world, size) = sph_test_support::hydrostatic::tank(tolerance_pct);
-    let d = world.settings().spacing();
-    world
-        .dfsph_mut()
-        .ok_or("the hydrostatic probe needs DFSPH")?
-        .method = method;
-    if let Some(d) = world.dfsph_mut() {
-        apply_options(d);
-    }
-    let n0 = world.len();
-    let mut res = HydroResult::default();
-    for s in 0..1200 {
-        let st = world.step(0.002);
-        if s >= 1100 {
-            let (a, b, _) = pressure_profile(&world, size, d);
-            res.averaged_slope_ratio += a / 100.0;
-            res.averaged_bottom_ratio += b / 100.0;
-            res.mean_error += st.density_error_avg as f64 / 100.0;
-            res.iterations += st.pressure_iterations as f64 / 100.0;
-            res.divergence_iterations += st.divergence_iterations as f64 / 100.0;
+/// `tolerance_pct` (0.1 % divergence), started on the lattice (`seed` `None`) or jittered off
+/// it ([`sph_test_support::hydrostatic::jittered_tank`]): the pressure profile against
+/// hydrostatics.
+pub fn hydrostatic_probe(
+    method: DfsphMethod,
+    tolerance_pct: f32,
+    seed: Option<u64>,
+) -> Result<HydroResult, String> {
+    let mut needs_dfsph = false;
+    let settled = sph_test_support::hydrostatic::settled_profile(tolerance_pct, seed, 100, |w| {
+        match w.dfsph_mut() {
+            Some(d) => {
+                d.method = method;
+                apply_options(d);
+            }
+            None => needs_dfsph = true,
         }
-        res.max_speed = st.max_speed;
+    });
+    if needs_dfsph {
+        return Err("the hydrostatic probe needs DFSPH".into());
     }
-    res.lost = n0 - world.len();
-    (res.slope_ratio, res.bottom_ratio, res.raw_bottom_ratio) = pressure_profile(&world, size, d);
-    Ok(res)
-}
-
-/// The hydrostatic read-out of `tests/tests/hydrostatic.rs` on a tank of inner size `size`:
-/// (fitted gradient / ρ0 g, fitted bottom pressure / ρ0 g h, bottom layer's own / ρ0 g h).
-fn pressure_profile(world: &FluidWorld, size: Vec3, d: f32) -> (f64, f64, f64) {
-    let p = sph_test_support::hydrostatic::pressure_profile(
-        world.positions(),
-        world.pressures(),
-        size,
-        d,
-        1000.0,
-        G,
-    );
-    (p.slope_ratio, p.bottom_ratio, p.raw_bottom_ratio)
+    let last = settled.last.ok_or("the hydrostatic probe read no step")?;
+    Ok(HydroResult {
+        slope_ratio: last.slope_ratio,
+        bottom_ratio: last.bottom_ratio,
+        raw_bottom_ratio: last.raw_bottom_ratio,
+        averaged_slope_ratio: settled.slope_ratio,
+        averaged_bottom_ratio: settled.bottom_ratio,
+        mean_error: settled.mean_error,
+        iterations: settled.iterations,
+        divergence_iterations: settled.divergence_iterations,
+        max_speed: settled.max_speed,
+        lost: settled.lost,
+    })
 }
 
 #[cfg(test)]
@@ -818,8 +837,8 @@ mod tests {
     /// (measured: Jacobi 0.85 / 0.78, CG 0.51 / 0.48; `docs/deep_water.md`).
     #[test]
     fn time_averaged_pressure_is_hydrostatic_for_jacobi_and_cg() {
-        let jacobi = hydrostatic_probe(DfsphMethod::Jacobi, 0.05).unwrap();
-        let cg = hydrostatic_probe(DfsphMethod::ConjugateGradient, 0.05).unwrap();
+        let jacobi = hydrostatic_probe(DfsphMethod::Jacobi, 0.05, None).unwrap();
+        let cg = hydrostatic_probe(DfsphMethod::ConjugateGradient, 0.05, None).unwrap();
         for (name, r) in [("jacobi", jacobi), ("cg", cg)] {
             assert_eq!(r.lost, 0, "{name}: lost particles");
             assert!(

@@ -64,7 +64,7 @@ const USAGE: &str = "usage:
        --drift: cg's density solve split into pressure and drift, both options also on the --rest line)
   sph bench deep [--markdown PATH] [--quick] [--repeats N] [--methods jacobi,pjacobi-0.5,cg] [--only TEXT]
   sph bench deep --write-specs DIR | --trace|--run SCENE [--method M] [--radius R] [--dt S] [--t-end S] [--layers N]
-  sph bench deep --hydro TOL_PCT [--method jacobi|pjacobi-OMEGA|cg]   (the hydrostatic tank: one-step and 100-step read-out)
+  sph bench deep --hydro TOL_PCT [--method jacobi|pjacobi-OMEGA|cg] [--seeds K]   (the hydrostatic tank: one-step and 100-step read-out; K starts, the first on the lattice, the others jittered)
   sph bench deep ... --mirror F   (boundary factor of the cg / pjacobi solves: 1 single wall term, 2 mirrored)
   sph bench deep ... --div-min N --warm-total   (fewest divergence iterations; cg / pjacobi density solve warm-started from both solves' kappa)
   sph bench deep ... --drift                    (cg: density solve split into pressure and a drift correction that moves positions only)

@@ -12,6 +12,14 @@ use sph::prelude::*;
 /// DFSPH at `tolerance_pct` mean density error and 0.1 % divergence error (2–200 density
 /// iterations, warm started). Returns the world and the tank's inner size.
 pub fn tank(tolerance_pct: f32) -> (FluidWorld, Vec3) {
+    jittered_tank(tolerance_pct, None)
+}
+
+/// Like [`tank`], each particle moved off its lattice site by up to [`START_JITTER`] spacings
+/// per axis, drawn from `seed` (`None`: on the lattice). A start that differs below anything
+/// the physics resolves leads the settled water through different rounding, so that the
+/// read-outs of several seeds show how far rounding alone moves them.
+pub fn jittered_tank(tolerance_pct: f32, seed: Option<u64>) -> (FluidWorld, Vec3) {
     let r = 0.02;
     let d = 2.0 * r;
     let settings = SimulationSettings {
@@ -28,10 +36,81 @@ pub fn tank(tolerance_pct: f32) -> (FluidWorld, Vec3) {
         ..Default::default()
     };
     let size = Vec3::new(13.0 * d, 30.0 * d, 13.0 * d);
-    (
-        crate::tank::tank_with_block(settings, size, [10, 15, 10]),
-        size,
-    )
+    let mut world = crate::tank::tank_world(settings, size);
+    let mut rng = seed.map(crate::rng::Rng::new);
+    let points = sph::emitter::lattice(Vec3::splat(2.0 * d), [10, 15, 10], d);
+    world.add_particles(points.into_iter().map(|p| {
+        let offset = rng.as_mut().map_or(Vec3::ZERO, |rng| {
+            Vec3::from_array(std::array::from_fn(|_| {
+                rng.range_f32(-START_JITTER..START_JITTER) * d
+            }))
+        });
+        (p + offset, Vec3::ZERO)
+    }));
+    (world, size)
+}
+
+/// The largest offset from the lattice, in spacings per axis, of [`jittered_tank`]'s starts.
+pub const START_JITTER: f32 = 1.0e-3;
+
+/// Settles [`jittered_tank`] for 1200 steps of 2 ms after `prepare` has set up its world and
+/// averages [`pressure_profile`] and the solver's figures over the last `window` steps.
+pub fn settled_profile(
+    tolerance_pct: f32,
+    seed: Option<u64>,
+    window: usize,
+    prepare: impl FnOnce(&mut FluidWorld),
+) -> SettledProfile {
+    const STEPS: usize = 1200;
+    let (mut world, size) = jittered_tank(tolerance_pct, seed);
+    prepare(&mut world);
+    let d = world.settings().spacing();
+    let n0 = world.len();
+    let window = window.clamp(1, STEPS);
+    let mut out = SettledProfile::default();
+    for s in 0..STEPS {
+        let st = world.step(0.002);
+        if s >= STEPS - window {
+            let p = pressure_profile(world.positions(), world.pressures(), size, d, 1000.0, 9.81);
+            let w = 1.0 / window as f64;
+            out.slope_ratio += p.slope_ratio * w;
+            out.bottom_ratio += p.bottom_ratio * w;
+            out.mean_error += st.density_error_avg as f64 * w;
+            out.iterations += st.pressure_iterations as f64 * w;
+            out.divergence_iterations += st.divergence_iterations as f64 * w;
+            let v = world.velocities();
+            let mean_sq =
+                v.iter().map(|v| v.length_squared() as f64).sum::<f64>() / v.len().max(1) as f64;
+            out.rms_speed += mean_sq.sqrt() * w;
+            out.last = Some(p);
+        }
+        out.max_speed = st.max_speed;
+    }
+    out.lost = n0 - world.len();
+    out
+}
+
+/// What [`settled_profile`] read over its window.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SettledProfile {
+    /// [`PressureProfile::slope_ratio`] averaged over the window.
+    pub slope_ratio: f64,
+    /// [`PressureProfile::bottom_ratio`] averaged over the window.
+    pub bottom_ratio: f64,
+    /// Mean density error over the window (fraction).
+    pub mean_error: f64,
+    /// Density iterations per step over the window.
+    pub iterations: f64,
+    /// Divergence iterations per step over the window.
+    pub divergence_iterations: f64,
+    /// Rms speed of the fluid over the window (m/s).
+    pub rms_speed: f64,
+    /// Largest speed at the last step (m/s).
+    pub max_speed: f32,
+    /// Particles lost over the run.
+    pub lost: usize,
+    /// The last step's profile.
+    pub last: Option<PressureProfile>,
 }
 
 /// What [`pressure_profile`] read.
