@@ -25,6 +25,24 @@ pub const HEADLESS_HZ: f64 = 60.0;
 /// Longest wall time the scene may take to load before the run gives up (s).
 pub const LOAD_TIMEOUT_S: f64 = 60.0;
 
+/// Wall time per substep (ms) of each phase of the fluid's step, averaged over the run
+/// (`PhaseTimes`; their sum is [`HeadlessReport::ms_per_substep`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct PhaseMs {
+    /// Emitters, kill volumes, domain and quarantine checks.
+    pub emit: f64,
+    /// Sorting, grid, neighbour lists, densities and DFSPH factors.
+    pub neighbors: f64,
+    /// DFSPH divergence solve.
+    pub divergence: f64,
+    /// Gravity, viscosity and the scene's other effects.
+    pub non_pressure: f64,
+    /// Pressure solve or pressure forces.
+    pub pressure: f64,
+    /// Position update and analytic colliders.
+    pub integrate: f64,
+}
+
 /// The step guards that acted during the run, summed over its fixed steps.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct GuardCounts {
@@ -83,8 +101,13 @@ pub struct HeadlessReport {
     pub fixed_steps: u64,
     /// Substeps.
     pub substeps: u64,
+    /// Substeps whose neighbour lists were rebuilt from the last build's candidates
+    /// (`FrameStats::lists_reused`).
+    pub lists_reused: u64,
     /// Wall time per substep (ms), the step's own phases (the fluid's work).
     pub ms_per_substep: f64,
+    /// [`Self::ms_per_substep`] by phase.
+    pub phase_ms_per_substep: PhaseMs,
     /// Wall time per fixed step (ms), everything the app did in the update.
     pub ms_per_fixed_step: f64,
     /// Wall seconds per simulated second (1 is real time; lower is faster).
@@ -299,7 +322,16 @@ pub fn run(options: &Options, seconds: f64) -> Result<HeadlessReport, HeadlessEr
         load_wall_s,
         fixed_steps: report.fixed_steps,
         substeps: report.substeps,
-        ms_per_substep: report.step_ms / substeps,
+        lists_reused: report.lists_reused,
+        ms_per_substep: report.times.total_ms() / substeps,
+        phase_ms_per_substep: PhaseMs {
+            emit: report.times.emit_ms / substeps,
+            neighbors: report.times.neighbors_ms / substeps,
+            divergence: report.times.divergence_ms / substeps,
+            non_pressure: report.times.non_pressure_ms / substeps,
+            pressure: report.times.pressure_ms / substeps,
+            integrate: report.times.integrate_ms / substeps,
+        },
         ms_per_fixed_step: 1000.0 * wall_s / report.fixed_steps.max(1) as f64,
         wall_s_per_simulated_s: wall_s / report.simulated,
         real_time_factor: report.simulated / wall_s,
@@ -318,7 +350,8 @@ struct Accumulator {
     simulated: f64,
     fixed_steps: u64,
     substeps: u64,
-    step_ms: f64,
+    lists_reused: u64,
+    times: bevy_sph::core::stats::PhaseTimes,
     iterations: u64,
     particles_max: usize,
     error_avg_sum: f64,
@@ -339,7 +372,8 @@ impl Accumulator {
         self.simulated += f.simulated;
         self.fixed_steps += 1;
         self.substeps += u64::from(f.substeps);
-        self.step_ms += f.times.total_ms();
+        self.lists_reused += u64::from(f.lists_reused);
+        self.times.accumulate(&f.times);
         self.iterations += u64::from(f.pressure_iterations);
         self.particles_max = self.particles_max.max(fluid.len());
         self.error_avg_sum += f64::from(f.last.density_error_avg);

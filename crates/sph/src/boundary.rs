@@ -218,6 +218,9 @@ pub struct Boundaries {
     /// from `static_len()`).
     pub kinematic_grid: CellGrid,
     static_len: usize,
+    /// The grids' cells are this many support radii wide (1, or 1 + `LIST_SKIN` while the
+    /// neighbour lists keep a skin; `crate::neighbors::ListPlan`).
+    cell_factor: f32,
     /// Per set slot: the motion it had and whether it was placed at the last prepare.
     placed: Vec<Option<(BoundaryMotion, bool)>>,
     volumes_for: Option<(u32, f32)>,
@@ -242,6 +245,7 @@ impl Default for Boundaries {
             grid: CellGrid::default(),
             kinematic_grid: CellGrid::default(),
             static_len: 0,
+            cell_factor: 1.0,
             placed: Vec::new(),
             volumes_for: None,
             static_dirty: true,
@@ -267,6 +271,7 @@ impl Clone for Boundaries {
             grid: self.grid.clone(),
             kinematic_grid: self.kinematic_grid.clone(),
             static_len: self.static_len,
+            cell_factor: self.cell_factor,
             placed: self.placed.clone(),
             volumes_for: self.volumes_for,
             static_dirty: self.static_dirty,
@@ -281,6 +286,13 @@ impl Clone for Boundaries {
 }
 
 impl Boundaries {
+    /// Makes the grids' cells `factor` support radii wide from the next prepare on (the
+    /// fluid grid's cells must be as wide: the neighbour build reads the three grids with the
+    /// same cell keys). A change re-sorts the particles at that prepare.
+    pub fn set_cell_factor(&mut self, factor: f32) {
+        self.cell_factor = factor;
+    }
+
     /// Adds a set; returns its handle.
     pub fn add(&mut self, set: BoundarySet) -> BoundaryId {
         self.volumes_for = None;
@@ -428,7 +440,7 @@ impl Boundaries {
 
     /// Makes the merged arrays current for kernel `kernel_tag` with support radius `h`:
     /// recomputes the volumes if the sets or the kernel changed, re-sorts the static particles
-    /// if a static set changed, and re-places the kinematic sets if one moved. With
+    /// if a static set or the cell factor ([`Boundaries::set_cell_factor`]) changed, and re-places the kinematic sets if one moved. With
     /// `fluid = Some((lo, hi))` (the fluid's bounding box; empty if there is no fluid) and
     /// culling on, kinematic sets farther than `h` from the box are left out: no fluid
     /// particle in the box can see them. Returns how many particles were placed and sorted
@@ -455,9 +467,10 @@ impl Boundaries {
             self.volumes_for = Some((kernel_tag, h));
             self.static_dirty = true;
         }
-        if self.grid.cell_size() != h || self.kinematic_grid.cell_size() != h {
-            self.grid.set_cell_size(h);
-            self.kinematic_grid.set_cell_size(h);
+        let cell = h * self.cell_factor;
+        if self.grid.cell_size() != cell || self.kinematic_grid.cell_size() != cell {
+            self.grid.set_cell_size(cell);
+            self.kinematic_grid.set_cell_size(cell);
             self.static_dirty = true;
         }
         if !self.culling && self.kinematic_dirty {

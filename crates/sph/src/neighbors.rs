@@ -18,6 +18,56 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// to share (with 256, two threads waited on each other; `docs/performance.md`).
 pub const CHUNK: usize = 128;
 
+/// Width of the skin of the neighbour lists, as a fraction of the support radius h. A build
+/// in skin mode keeps, per particle, the candidates within h (1 + `LIST_SKIN`) (the grids'
+/// cells are that wide); while no fluid particle has moved half the skin since, every pair
+/// within h is among them, and a step rebuilds its lists from those candidates instead of
+/// scanning the 27 cells (Verlet lists). [`NeighborLists::plan`] turns the skin on while the
+/// water is calm and off where it keeps moving far (a pour, a dam break), where the wider
+/// cells and the kept candidates would only cost (`docs/performance.md`, "Neighbour lists
+/// reused while the water rests").
+pub const LIST_SKIN: f32 = 0.05;
+
+/// Cell size of the fluid and boundary grids for support radius `h` in skin mode:
+/// h (1 + [`LIST_SKIN`]).
+pub fn list_cell_size(h: f32) -> f32 {
+    h * (1.0 + LIST_SKIN)
+}
+
+/// Consecutive skin builds not followed by a single reuse after which the lists go back to
+/// plain builds (cells of h, no candidates kept).
+pub const SKIN_MISSES: u32 = 2;
+
+/// A plain build switches the skin on when one step moved no particle more than this
+/// fraction of the reuse limit (half the skin): moving on as it did, the water would reuse
+/// its lists at least once, and one reuse saves more than the skin costs a build.
+pub const SKIN_CALM: f32 = 0.5;
+
+/// How a step gets its neighbour lists ([`NeighborLists::plan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ListPlan {
+    /// Rebuilt from the last build's candidates ([`NeighborLists::rebuild_from_skin`]), with
+    /// no sort and no grid, unless the boundary turns out to have changed.
+    Reuse,
+    /// Sorted, gridded and built in full; `skin`: with cells h (1 + [`LIST_SKIN`]) wide,
+    /// keeping the candidates for later reuse, else with cells of h.
+    Build {
+        /// Keep a skin.
+        skin: bool,
+    },
+}
+
+impl ListPlan {
+    /// Width of the grids' cells for this plan, in support radii (a reuse keeps the last
+    /// build's, which had a skin).
+    pub fn cell_factor(self) -> f32 {
+        match self {
+            ListPlan::Reuse | ListPlan::Build { skin: true } => 1.0 + LIST_SKIN,
+            ListPlan::Build { skin: false } => 1.0,
+        }
+    }
+}
+
 /// Particles closer than this fraction of h count as coincident: their kernel gradient is
 /// replaced by one along a direction picked from the pair, so pressure can separate them.
 pub const COINCIDENT: f32 = 1.0e-3;
@@ -40,6 +90,17 @@ fn coincident_gradient<K: Kernel>(kernel: &K, i: usize, j: usize, distance: f32)
     kernel.grad_w(dir * distance, distance)
 }
 
+/// Grows `lists` to a quarter more than they hold when they are fuller than that: a chunk's
+/// lists swell and shrink a little from step to step, and with the room they stop growing
+/// (allocating) once the water has settled, whichever way rounding has led it.
+#[inline]
+fn keep_headroom<T>(lists: &mut Vec<T>) {
+    let want = lists.len() + lists.len() / 4;
+    if lists.capacity() < want {
+        lists.reserve(want - lists.len());
+    }
+}
+
 /// One neighbour: its index (fluid or boundary) and ∇W(x_i − x_j).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Neighbor {
@@ -57,6 +118,10 @@ pub struct NeighborChunk {
     boundary_start: Vec<u32>,
     boundary: Vec<Neighbor>,
     candidates: Vec<u32>,
+    skin_fluid_start: Vec<u32>,
+    skin_fluid: Vec<u32>,
+    skin_boundary_start: Vec<u32>,
+    skin_boundary: Vec<u32>,
     /// Boundary particles in the cells this chunk read first in the current build.
     boundary_read: usize,
 }
@@ -83,6 +148,19 @@ pub struct NeighborLists {
     particles: usize,
     read: ReadStamps,
     boundary_active: usize,
+    /// Positions at the last full build, and the skin it kept (m; 0 for a plain build).
+    skin_origin: Vec<Vec3>,
+    skin_width: f32,
+    /// Support radius of the last full build.
+    skin_h: f32,
+    /// Boundary particles at the last full build.
+    skin_boundary_len: usize,
+    /// Rebuilds from the skin since the last full build.
+    reuses_since_build: u32,
+    /// Consecutive skin builds that were followed by no reuse.
+    skin_misses: u32,
+    /// Full builds and rebuilds from the skin since the lists were made.
+    counts: (u64, u64),
 }
 
 /// For each boundary cell, indexed by its first particle: the build that last read it.
@@ -187,6 +265,10 @@ impl NeighborLists {
         }
         let h = kernel.support_radius();
         let h2 = h * h;
+        // the candidates are kept out to the cell size (at least h)
+        let skin_radius = grid.cell_size().max(h);
+        let skin = skin_radius > h;
+        let hs2 = skin_radius * skin_radius;
         let inv_cell = grid.inv_cell_size();
         let w0 = kernel.w_zero();
         let coincident = COINCIDENT * h;
@@ -200,6 +282,16 @@ impl NeighborLists {
         let k_grid = &boundary.kinematic_grid;
         let k_offset = boundary.static_len() as u32;
         let has_boundary = !b_pos.is_empty();
+        // the three grids share the keys of the 27 cells
+        assert!(
+            !has_boundary
+                || (b_grid.cell_size() == grid.cell_size()
+                    && k_grid.cell_size() == grid.cell_size()),
+            "the boundary grids' cells ({}, {}) differ from the fluid grid's ({})",
+            b_grid.cell_size(),
+            k_grid.cell_size(),
+            grid.cell_size()
+        );
         let (read, build) = self.read.begin(b_pos.len());
         let DensityFields {
             density,
@@ -234,6 +326,23 @@ impl NeighborLists {
                     let (kernel, h2, volume, coincident2) = (*kernel, h2, volume, coincident2);
                     let first = ci * CHUNK;
                     chunk.boundary_read = 0;
+                    chunk.skin_fluid.clear();
+                    chunk.skin_fluid_start.clear();
+                    chunk.skin_boundary.clear();
+                    chunk.skin_boundary_start.clear();
+                    chunk.skin_fluid_start.push(0);
+                    chunk.skin_boundary_start.push(0);
+                    if skin {
+                        // skin builds are rare: their candidate lists get room for the
+                        // (1 + skin)³ ≈ 1.16 times as many candidates as the largest lists
+                        // within h this chunk has held, so that they do not grow (allocate)
+                        // build after build
+                        let room = |lists: usize| lists + lists / 4;
+                        chunk.skin_fluid.reserve(room(chunk.fluid.capacity()));
+                        chunk.skin_boundary.reserve(room(chunk.boundary.capacity()));
+                        chunk.skin_fluid_start.reserve(CHUNK + 1);
+                        chunk.skin_boundary_start.reserve(CHUNK + 1);
+                    }
                     chunk.fluid.clear();
                     chunk.fluid_start.clear();
                     chunk.boundary.clear();
@@ -306,13 +415,22 @@ impl NeighborLists {
                                 let j = a + k;
                                 let r2 = (xi - *xj).length_squared();
                                 buf[m] = j as u32;
-                                m += usize::from(r2 < h2) & usize::from(j != i);
+                                m += usize::from(r2 < hs2) & usize::from(j != i);
                             }
                         }
+                        if skin {
+                            chunk.skin_fluid.extend_from_slice(&buf[..m]);
+                            chunk.skin_fluid_start.push(chunk.skin_fluid.len() as u32);
+                        }
+                        let mut found = 0u32;
                         for &j in &buf[..m] {
                             let j = j as usize;
                             let x_ij = xi - position[j];
                             let r2 = x_ij.length_squared();
+                            if skin && r2 >= h2 {
+                                continue;
+                            }
+                            found += 1;
                             let r = r2.sqrt();
                             let (w, grad) = kernel.w_and_grad(x_ij, r);
                             rho += volume * w;
@@ -328,7 +446,7 @@ impl NeighborLists {
                                 grad,
                             });
                         }
-                        let mut neighbors = m as u32;
+                        let mut neighbors = found;
                         let (mut b_grad, mut b_rate) = (Vec3::ZERO, 0.0);
                         let mut m = 0;
                         for (&(a, b), &(lo, hi)) in
@@ -336,19 +454,30 @@ impl NeighborLists {
                         {
                             // a cell whose particles all lie h or farther away (a wall's
                             // patch that passes by) holds no neighbour: skip its candidates
-                            if (lo - xi).max(xi - hi).max(Vec3::ZERO).length_squared() >= h2 {
+                            if (lo - xi).max(xi - hi).max(Vec3::ZERO).length_squared() >= hs2 {
                                 continue;
                             }
                             let a = a as usize;
                             for (k, xb) in b_pos[a..b as usize].iter().enumerate() {
                                 let r2 = (xi - *xb).length_squared();
                                 buf[m] = (a + k) as u32;
-                                m += usize::from(r2 < h2);
+                                m += usize::from(r2 < hs2);
                             }
                         }
+                        if skin {
+                            chunk.skin_boundary.extend_from_slice(&buf[..m]);
+                            chunk
+                                .skin_boundary_start
+                                .push(chunk.skin_boundary.len() as u32);
+                        }
+                        let mut found = 0u32;
                         for &j in &buf[..m] {
                             let j = j as usize;
                             let x_ij = xi - b_pos[j];
+                            if skin && x_ij.length_squared() >= h2 {
+                                continue;
+                            }
+                            found += 1;
                             let r = x_ij.length();
                             let psi = b_vol[j];
                             let (w, grad) = kernel.w_and_grad(x_ij, r);
@@ -363,7 +492,7 @@ impl NeighborLists {
                                 grad,
                             });
                         }
-                        neighbors += m as u32;
+                        neighbors += found;
                         chunk.fluid_start.push(chunk.fluid.len() as u32);
                         chunk.boundary_start.push(chunk.boundary.len() as u32);
                         density[local] = rho;
@@ -373,12 +502,213 @@ impl NeighborLists {
                         boundary_motion_rate[local] = b_rate;
                         gradient_square_sum[local] = volume * volume * grad_sq;
                     }
+                    keep_headroom(&mut chunk.fluid);
+                    keep_headroom(&mut chunk.boundary);
                 },
             );
         self.boundary_active = self.chunks[..self.active]
             .iter()
             .map(|c| c.boundary_read)
             .sum();
+        // a plain build keeps the positions too: the next plan measures one step's motion
+        self.skin_origin.clear();
+        self.skin_origin.extend_from_slice(position);
+        self.skin_width = if skin { skin_radius - h } else { 0.0 };
+        self.skin_h = h;
+        self.skin_boundary_len = b_pos.len();
+        self.reuses_since_build = 0;
+        self.counts.0 += 1;
+    }
+
+    /// Full builds and rebuilds from the skin ([`NeighborLists::rebuild_from_skin`]) since
+    /// the lists were made.
+    pub fn build_counts(&self) -> (u64, u64) {
+        self.counts
+    }
+
+    /// Decides how this step gets its lists for `position`, support radius `h` and boundary
+    /// `boundary`, and counts the decision into the skin's switching:
+    ///
+    /// * [`ListPlan::Reuse`] if the last build kept a skin ([`LIST_SKIN`]), no fluid
+    ///   particle has moved half of it since, and the boundary has no kinematic set and as
+    ///   many particles (the caller must still check that the boundary's arrays were current:
+    ///   `Boundaries::prepare_near` placed nothing);
+    /// * otherwise a full build, with a skin if the last build had one and fewer than
+    ///   [`SKIN_MISSES`] skin builds in a row went without a reuse, or if the last build was
+    ///   plain and this step moved no particle more than [`SKIN_CALM`] of the reuse limit.
+    ///   A boundary with a kinematic set never reuses and builds plain.
+    pub fn plan(&mut self, h: f32, position: &[Vec3], boundary: &Boundaries) -> ListPlan {
+        let limit = 0.5 * LIST_SKIN * h;
+        let comparable = self.skin_h == h
+            && position.len() == self.particles
+            && self.skin_origin.len() == position.len()
+            && !position.is_empty();
+        let moved = comparable.then(|| {
+            position
+                .par_iter()
+                .with_min_len(1024)
+                .zip(self.skin_origin.par_iter())
+                .map(|(x, o)| (*x - *o).length_squared())
+                .reduce(|| 0.0, f32::max)
+                .sqrt()
+        });
+        if boundary.has_kinematic() {
+            self.skin_misses = 0;
+            return ListPlan::Build { skin: false };
+        }
+        let had_skin = self.skin_width > 0.0;
+        if had_skin
+            && boundary.position.len() == self.skin_boundary_len
+            && moved.is_some_and(|m| m < limit)
+        {
+            return ListPlan::Reuse;
+        }
+        let skin = if had_skin {
+            if self.reuses_since_build == 0 {
+                self.skin_misses += 1;
+            } else {
+                self.skin_misses = 0;
+            }
+            self.skin_misses < SKIN_MISSES
+        } else {
+            self.skin_misses = 0;
+            moved.is_some_and(|m| m < SKIN_CALM * limit)
+        };
+        ListPlan::Build { skin }
+    }
+
+    /// Rebuilds the lists, densities and [`DensityFields`] like [`NeighborLists::build`],
+    /// from the candidates the last build kept instead of the grid's cells; only valid where
+    /// [`NeighborLists::plan`] chose [`ListPlan::Reuse`]. The results are those of a build over the same
+    /// cells: the same neighbours in the same order.
+    pub fn rebuild_from_skin<K: Kernel>(
+        &mut self,
+        kernel: &K,
+        position: &[Vec3],
+        boundary: &Boundaries,
+        volume: f32,
+        out: DensityFields<'_>,
+    ) {
+        self.counts.1 += 1;
+        self.reuses_since_build += 1;
+        let h = kernel.support_radius();
+        let h2 = h * h;
+        let w0 = kernel.w_zero();
+        let coincident = COINCIDENT * h;
+        let coincident2 = coincident * coincident;
+        let b_pos = &boundary.position;
+        let b_vol = &boundary.volume;
+        let b_vel = &boundary.velocity;
+        let moving_from = boundary.moving_start();
+        let DensityFields {
+            density,
+            gradient_sum,
+            gradient_square_sum,
+            boundary_gradient_sum,
+            boundary_motion_rate,
+            neighbor_count,
+        } = out;
+        self.chunks[..self.active]
+            .par_iter_mut()
+            .zip(density.par_chunks_mut(CHUNK))
+            .zip(gradient_sum.par_chunks_mut(CHUNK))
+            .zip(gradient_square_sum.par_chunks_mut(CHUNK))
+            .zip(neighbor_count.par_chunks_mut(CHUNK))
+            .zip(boundary_gradient_sum.par_chunks_mut(CHUNK))
+            .zip(boundary_motion_rate.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(
+                |(
+                    ci,
+                    (
+                        (
+                            ((((chunk, density), gradient_sum), gradient_square_sum), count),
+                            boundary_gradient_sum,
+                        ),
+                        boundary_motion_rate,
+                    ),
+                )| {
+                    let (kernel, h2, volume, coincident2) = (*kernel, h2, volume, coincident2);
+                    let first = ci * CHUNK;
+                    chunk.fluid.clear();
+                    chunk.fluid_start.clear();
+                    chunk.boundary.clear();
+                    chunk.boundary_start.clear();
+                    chunk.fluid_start.push(0);
+                    chunk.boundary_start.push(0);
+                    for local in 0..density.len() {
+                        let i = first + local;
+                        let xi = position[i];
+                        let mut rho = w0 * volume;
+                        let mut grad_sum = Vec3::ZERO;
+                        let mut grad_sq = 0.0;
+                        let mut neighbors = 0u32;
+                        let (a, b) = (
+                            chunk.skin_fluid_start[local] as usize,
+                            chunk.skin_fluid_start[local + 1] as usize,
+                        );
+                        for &j in &chunk.skin_fluid[a..b] {
+                            let j = j as usize;
+                            let x_ij = xi - position[j];
+                            let r2 = x_ij.length_squared();
+                            if r2 >= h2 {
+                                continue;
+                            }
+                            neighbors += 1;
+                            let r = r2.sqrt();
+                            let (w, grad) = kernel.w_and_grad(x_ij, r);
+                            rho += volume * w;
+                            let grad = if r2 > coincident2 {
+                                grad
+                            } else {
+                                coincident_gradient(&kernel, i, j, coincident)
+                            };
+                            grad_sum += grad * volume;
+                            grad_sq += grad.length_squared();
+                            chunk.fluid.push(Neighbor {
+                                index: j as u32,
+                                grad,
+                            });
+                        }
+                        let (mut b_grad, mut b_rate) = (Vec3::ZERO, 0.0);
+                        let (a, b) = (
+                            chunk.skin_boundary_start[local] as usize,
+                            chunk.skin_boundary_start[local + 1] as usize,
+                        );
+                        for &j in &chunk.skin_boundary[a..b] {
+                            let j = j as usize;
+                            let x_ij = xi - b_pos[j];
+                            if x_ij.length_squared() >= h2 {
+                                continue;
+                            }
+                            neighbors += 1;
+                            let r = x_ij.length();
+                            let psi = b_vol[j];
+                            let (w, grad) = kernel.w_and_grad(x_ij, r);
+                            rho += psi * w;
+                            let psi_grad = grad * psi;
+                            b_grad += psi_grad;
+                            if j >= moving_from {
+                                b_rate += b_vel[j].dot(psi_grad);
+                            }
+                            chunk.boundary.push(Neighbor {
+                                index: j as u32,
+                                grad,
+                            });
+                        }
+                        chunk.fluid_start.push(chunk.fluid.len() as u32);
+                        chunk.boundary_start.push(chunk.boundary.len() as u32);
+                        density[local] = rho;
+                        count[local] = neighbors;
+                        gradient_sum[local] = grad_sum + b_grad;
+                        boundary_gradient_sum[local] = b_grad;
+                        boundary_motion_rate[local] = b_rate;
+                        gradient_square_sum[local] = volume * volume * grad_sq;
+                    }
+                    keep_headroom(&mut chunk.fluid);
+                    keep_headroom(&mut chunk.boundary);
+                },
+            );
     }
 
     /// Runs `f(i, fluid_neighbors, boundary_neighbors, &mut out[i])` for every particle in
@@ -461,17 +791,19 @@ mod tests {
     }
 
     /// Lists for `points` with a static set `boundary_pts` and kinematic sets `kinematic`
-    /// (local points and pose).
+    /// (local points and pose), the grids' cells `cell_factor` h wide.
     fn lists_for(
         points: &mut Vec<Vec3>,
         boundary_pts: Vec<Vec3>,
         kinematic: Vec<(Vec<Vec3>, Pose)>,
         h: f32,
+        cell_factor: f32,
     ) -> (NeighborLists, Boundaries, Vec<f32>) {
         let k = CubicSpline::new(h);
-        let mut grid = CellGrid::new(h);
+        let mut grid = CellGrid::new(h * cell_factor);
         grid.build(points);
         let mut b = Boundaries::default();
+        b.set_cell_factor(cell_factor);
         if !boundary_pts.is_empty() {
             b.add(BoundarySet::new(
                 "b",
@@ -553,46 +885,51 @@ mod tests {
             ((0..300).map(|_| rng.vec(0.5)).collect(), far),
             ((0..50).map(|_| rng.vec(0.1)).collect(), by_the_far_points),
         ];
-        let (lists, b, _) = lists_for(&mut pts, bpts, kinematic, h);
-        assert_eq!(
-            b.position.len(),
-            800 + 400 + 50,
-            "only the far kinematic set is left out"
-        );
-        assert_eq!(b.static_len(), 800);
-        // the particles read: those in the cells in or next to a cell with fluid
-        let cell = |p: Vec3| crate::grid::cell_of(p, 1.0 / h);
-        let near = b
-            .position
-            .iter()
-            .filter(|q| {
-                let c = cell(**q);
-                pts.iter().any(|p| (cell(*p) - c).abs().max_element() <= 1)
-            })
-            .count();
-        assert_eq!(lists.boundary_active(), near);
-        let mut total = 0;
-        for i in 0..pts.len() {
-            let mut got: Vec<u32> = lists.fluid(i).iter().map(|n| n.index).collect();
-            got.sort_unstable();
-            let want: Vec<u32> = (0..pts.len() as u32)
-                .filter(|&j| j as usize != i && (pts[i] - pts[j as usize]).length_squared() < h * h)
-                .collect();
-            assert_eq!(got, want, "fluid neighbours of {i} at {}", pts[i]);
-            let mut got_b: Vec<u32> = lists.boundary(i).iter().map(|n| n.index).collect();
-            got_b.sort_unstable();
-            let want_b: Vec<u32> = (0..b.position.len() as u32)
-                .filter(|&j| (pts[i] - b.position[j as usize]).length_squared() < h * h)
-                .collect();
-            assert_eq!(got_b, want_b, "boundary neighbours of {i}");
-            total += got.len();
+        // cells of h, and cells of h (1 + skin) as a build that keeps a skin has them
+        for factor in [1.0, 1.0 + LIST_SKIN] {
+            let (lists, b, _) = lists_for(&mut pts, bpts.clone(), kinematic.clone(), h, factor);
+            assert_eq!(
+                b.position.len(),
+                800 + 400 + 50,
+                "only the far kinematic set is left out"
+            );
+            assert_eq!(b.static_len(), 800);
+            // the particles read: those in the cells in or next to a cell with fluid
+            let cell = |p: Vec3| crate::grid::cell_of(p, 1.0 / (factor * h));
+            let near = b
+                .position
+                .iter()
+                .filter(|q| {
+                    let c = cell(**q);
+                    pts.iter().any(|p| (cell(*p) - c).abs().max_element() <= 1)
+                })
+                .count();
+            assert_eq!(lists.boundary_active(), near);
+            let mut total = 0;
+            for i in 0..pts.len() {
+                let mut got: Vec<u32> = lists.fluid(i).iter().map(|n| n.index).collect();
+                got.sort_unstable();
+                let want: Vec<u32> = (0..pts.len() as u32)
+                    .filter(|&j| {
+                        j as usize != i && (pts[i] - pts[j as usize]).length_squared() < h * h
+                    })
+                    .collect();
+                assert_eq!(got, want, "fluid neighbours of {i} at {}", pts[i]);
+                let mut got_b: Vec<u32> = lists.boundary(i).iter().map(|n| n.index).collect();
+                got_b.sort_unstable();
+                let want_b: Vec<u32> = (0..b.position.len() as u32)
+                    .filter(|&j| (pts[i] - b.position[j as usize]).length_squared() < h * h)
+                    .collect();
+                assert_eq!(got_b, want_b, "boundary neighbours of {i}");
+                total += got.len();
+            }
+            assert!(
+                total > 10 * pts.len(),
+                "the cloud is dense enough to test something"
+            );
+            let far = pts.iter().position(|p| p.x == 5000.0).unwrap();
+            assert_eq!(lists.fluid(far).len(), 1);
         }
-        assert!(
-            total > 10 * pts.len(),
-            "the cloud is dense enough to test something"
-        );
-        let far = pts.iter().position(|p| p.x == 5000.0).unwrap();
-        assert_eq!(lists.fluid(far).len(), 1);
     }
 
     #[test]
@@ -731,5 +1068,201 @@ mod tests {
         // (the DFSPH diagonal) does not
         assert!(g[centre].length() * d < 1e-4, "{}", g[centre]);
         assert!(sq[centre] * d * d > 0.1, "{}", sq[centre] * d * d);
+    }
+
+    /// The fluid and boundary neighbours of particle `i` closer than `h`, by brute force,
+    /// and its density ρ/ρ0 (fluid volume `volume`).
+    fn brute_force(
+        k: &CubicSpline,
+        i: usize,
+        pts: &[Vec3],
+        b: &Boundaries,
+        volume: f32,
+    ) -> (Vec<u32>, Vec<u32>, f32) {
+        let h2 = k.support_radius().powi(2);
+        let mut rho = k.w_zero() * volume;
+        let mut fluid = Vec::new();
+        for (j, xj) in pts.iter().enumerate() {
+            let r2 = (pts[i] - *xj).length_squared();
+            if j != i && r2 < h2 {
+                fluid.push(j as u32);
+                rho += volume * k.w(r2.sqrt());
+            }
+        }
+        let mut wall = Vec::new();
+        for (j, xb) in b.position.iter().enumerate() {
+            let r2 = (pts[i] - *xb).length_squared();
+            if r2 < h2 {
+                wall.push(j as u32);
+                rho += b.volume[j] * k.w(r2.sqrt());
+            }
+        }
+        (fluid, wall, rho)
+    }
+
+    #[test]
+    fn lists_rebuilt_from_the_skin_hold_every_pair_within_h() {
+        let h = 0.1;
+        let volume = 1e-3;
+        let mut rng = Rng(0x5eed_1157_0000_0001);
+        let mut pts: Vec<Vec3> = (0..1200).map(|_| rng.vec(0.5)).collect();
+        let floor: Vec<Vec3> = (0..500)
+            .map(|_| rng.vec(0.6) * Vec3::new(1.0, 0.1, 1.0))
+            .collect();
+        let (mut lists, b, _) = lists_for(&mut pts, floor, vec![], h, 1.0 + LIST_SKIN);
+        let k = CubicSpline::new(h);
+        // every particle moves just under half the skin, in a random direction: pairs that
+        // were up to a skin beyond h come within it
+        let half = 0.5 * LIST_SKIN * h;
+        let moved: Vec<Vec3> = pts
+            .iter()
+            .map(|x| *x + (rng.vec(2.0) - Vec3::ONE).normalize_or_zero() * 0.99 * half)
+            .collect();
+        assert_eq!(lists.plan(h, &moved, &b), ListPlan::Reuse);
+        let n = moved.len();
+        let (mut d, mut c) = (vec![0.0; n], vec![0; n]);
+        let (mut g, mut sq) = (vec![Vec3::ZERO; n], vec![0.0; n]);
+        lists.rebuild_from_skin(
+            &k,
+            &moved,
+            &b,
+            volume,
+            DensityFields {
+                density: &mut d,
+                gradient_sum: &mut g,
+                gradient_square_sum: &mut sq,
+                boundary_gradient_sum: &mut vec![Vec3::ZERO; n],
+                boundary_motion_rate: &mut vec![0.0; n],
+                neighbor_count: &mut c,
+            },
+        );
+        assert_eq!(lists.build_counts(), (1, 1));
+        let mut gained = 0;
+        for i in 0..n {
+            let (want_fluid, want_wall, want_rho) = brute_force(&k, i, &moved, &b, volume);
+            let mut fluid: Vec<u32> = lists.fluid(i).iter().map(|e| e.index).collect();
+            let mut wall: Vec<u32> = lists.boundary(i).iter().map(|e| e.index).collect();
+            fluid.sort_unstable();
+            wall.sort_unstable();
+            assert_eq!(fluid, want_fluid, "{i}: fluid neighbours");
+            assert_eq!(wall, want_wall, "{i}: boundary neighbours");
+            assert_eq!(c[i] as usize, fluid.len() + wall.len());
+            assert!(
+                (d[i] - want_rho).abs() < 1e-5 * want_rho.max(1.0),
+                "{i}: density {} against {want_rho}",
+                d[i]
+            );
+            for e in lists.fluid(i) {
+                let x = moved[i] - moved[e.index as usize];
+                assert!(
+                    (e.grad - k.grad_w(x, x.length())).length() < 1e-3 * e.grad.length().max(1.0)
+                );
+            }
+            gained += want_fluid
+                .iter()
+                .filter(|&&j| (pts[i] - pts[j as usize]).length_squared() >= h * h)
+                .count();
+        }
+        assert!(
+            gained > 20,
+            "pairs that came within h from the skin: {gained}"
+        );
+        // a particle that moved half the skin or more asks for a full build, as does a
+        // change of the particle count or the support radius
+        let mut far = moved.clone();
+        far[7] = pts[7] + Vec3::X * 1.01 * half;
+        for (what, x, h) in [
+            ("moved far", &far[..], h),
+            ("one particle fewer", &moved[1..], h),
+            ("another support radius", &moved[..], 0.9 * h),
+        ] {
+            assert!(
+                matches!(lists.plan(h, x, &b), ListPlan::Build { .. }),
+                "{what}: a full build"
+            );
+        }
+    }
+
+    /// Builds `lists` for `points` (sorted here) with the cells `plan` asks for.
+    fn build_as_planned(
+        lists: &mut NeighborLists,
+        plan: ListPlan,
+        points: &mut Vec<Vec3>,
+        b: &mut Boundaries,
+        h: f32,
+    ) {
+        let k = CubicSpline::new(h);
+        let mut grid = CellGrid::new(h * plan.cell_factor());
+        grid.build(points);
+        b.set_cell_factor(plan.cell_factor());
+        b.prepare(&k, 0);
+        let n = points.len();
+        lists.build(
+            &k,
+            points,
+            &grid,
+            b,
+            1e-3,
+            DensityFields {
+                density: &mut vec![0.0; n],
+                gradient_sum: &mut vec![Vec3::ZERO; n],
+                gradient_square_sum: &mut vec![0.0; n],
+                boundary_gradient_sum: &mut vec![Vec3::ZERO; n],
+                boundary_motion_rate: &mut vec![0.0; n],
+                neighbor_count: &mut vec![0; n],
+            },
+        );
+    }
+
+    #[test]
+    fn the_skin_turns_on_where_the_water_is_calm_and_off_where_it_moves_far() {
+        let h = 0.1;
+        let limit = 0.5 * LIST_SKIN * h;
+        let mut rng = Rng(0x5eed_1157_0000_0002);
+        let mut pts: Vec<Vec3> = (0..600).map(|_| rng.vec(0.4)).collect();
+        let floor: Vec<Vec3> = (0..300)
+            .map(|_| rng.vec(0.5) * Vec3::new(1.0, 0.05, 1.0))
+            .collect();
+        let (mut lists, mut b, _) = lists_for(&mut pts, floor, vec![], h, 1.0);
+        let shifted = |pts: &[Vec3], by: f32| -> Vec<Vec3> {
+            pts.iter().map(|x| *x + Vec3::X * by).collect()
+        };
+        // after a plain build: a step that moved a particle more than the calm share of the
+        // limit builds plain again, a calmer one builds with a skin
+        assert_eq!(
+            lists.plan(h, &shifted(&pts, 1.1 * SKIN_CALM * limit), &b),
+            ListPlan::Build { skin: false }
+        );
+        let mut calm = shifted(&pts, 0.9 * SKIN_CALM * limit);
+        let plan = lists.plan(h, &calm, &b);
+        assert_eq!(plan, ListPlan::Build { skin: true });
+        build_as_planned(&mut lists, plan, &mut calm, &mut b, h);
+        // within half the skin the lists are reused
+        let near = shifted(&calm, 0.9 * limit);
+        assert_eq!(lists.plan(h, &near, &b), ListPlan::Reuse);
+        // water that moves far every step: the first skin build that no reuse followed
+        // keeps the skin, the SKIN_MISSES-th goes back to plain builds
+        let mut x = calm;
+        for miss in 1..=SKIN_MISSES {
+            x = shifted(&x, 2.0 * limit);
+            let plan = lists.plan(h, &x, &b);
+            assert_eq!(
+                plan,
+                ListPlan::Build {
+                    skin: miss < SKIN_MISSES
+                },
+                "skin builds in a row without a reuse: {miss}"
+            );
+            build_as_planned(&mut lists, plan, &mut x, &mut b, h);
+        }
+        // a kinematic set is placed anew every step: never reused, built plain
+        b.add(BoundarySet::new(
+            "paddle",
+            BoundaryMotion::Kinematic,
+            vec![Vec3::ZERO],
+            Pose::default(),
+        ));
+        let still = x.clone();
+        assert_eq!(lists.plan(h, &still, &b), ListPlan::Build { skin: false });
     }
 }

@@ -82,6 +82,11 @@ pub struct StepStats {
     /// arrays were current (static scenes after their first step).
     #[serde(default)]
     pub boundary_placed: usize,
+    /// The neighbour lists were rebuilt from the last build's candidates, without a sort or
+    /// a scan of the grid (no particle had moved half the skin,
+    /// [`crate::neighbors::LIST_SKIN`]).
+    #[serde(default)]
+    pub lists_reused: bool,
     /// Mean compression max(ρ/ρ0 − 1, 0) over the fluid at the start of the step (fraction).
     pub density_error_avg: f32,
     /// Largest ρ/ρ0 − 1 of any particle at the start of the step (fraction).
@@ -186,6 +191,10 @@ pub struct FrameStats {
     /// ([`StepStats::boundary_placed`]).
     #[serde(default)]
     pub boundary_placed: usize,
+    /// Substeps whose neighbour lists were rebuilt from the last build's candidates
+    /// ([`StepStats::lists_reused`]).
+    #[serde(default)]
+    pub lists_reused: u32,
     /// Sum of phase times.
     pub times: PhaseTimes,
     /// Statistics of the last substep.

@@ -8,7 +8,7 @@ use crate::error::ValidationError;
 use crate::grid::CellGrid;
 use crate::guards::{StepGuards, limit_separation, snapshot};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, MullerKernels, WendlandC2};
-use crate::neighbors::{DensityFields, NeighborLists};
+use crate::neighbors::{DensityFields, ListPlan, NeighborLists};
 use crate::particles::Particles;
 use crate::settings::{SimulationSettings, TimeStepMode, check};
 use crate::solver::{Fields, PressureSolver, Solver, StepContext};
@@ -517,10 +517,25 @@ impl FluidWorld {
 
         // neighbour search and densities
         let n = self.particles.len();
-        self.grid
-            .sort_order(&self.particles.position, &mut self.order);
-        self.particles.permute(&self.order);
-        self.grid.build_sorted(&self.particles.position);
+        // while the water rests the last build's candidates still hold every pair within h
+        // (see `neighbors::LIST_SKIN`): no sort, no grid, no scan of the cells
+        let h = kernel.support_radius();
+        let plan = self
+            .neighbors
+            .plan(h, &self.particles.position, &self.boundaries);
+        let reuse = plan == ListPlan::Reuse;
+        // the three grids' cells: h, or h (1 + skin) for a build that keeps a skin
+        let cell = h * plan.cell_factor();
+        if self.grid.cell_size() != cell {
+            self.grid.set_cell_size(cell);
+        }
+        self.boundaries.set_cell_factor(plan.cell_factor());
+        if !reuse {
+            self.grid
+                .sort_order(&self.particles.position, &mut self.order);
+            self.particles.permute(&self.order);
+            self.grid.build_sorted(&self.particles.position);
+        }
         // kinematic sets far from the fluid are left out (see `Boundaries`); the box is
         // only needed if there are some
         let fluid_box = self.boundaries.has_kinematic().then(|| {
@@ -540,21 +555,40 @@ impl FluidWorld {
         stats.boundary_placed = self.boundaries.prepare_near(&kernel, kernel_tag, fluid_box);
         self.fields.resize(n);
         let volume = s.particle_volume();
-        self.neighbors.build(
-            &kernel,
-            &self.particles.position,
-            &self.grid,
-            &self.boundaries,
-            volume,
-            DensityFields {
-                density: &mut self.fields.density,
-                gradient_sum: &mut self.fields.gradient_sum,
-                gradient_square_sum: &mut self.fields.gradient_square_sum,
-                boundary_gradient_sum: &mut self.fields.boundary_gradient_sum,
-                boundary_motion_rate: &mut self.fields.boundary_motion_rate,
-                neighbor_count: &mut self.fields.neighbor_count,
-            },
-        );
+        let out = DensityFields {
+            density: &mut self.fields.density,
+            gradient_sum: &mut self.fields.gradient_sum,
+            gradient_square_sum: &mut self.fields.gradient_square_sum,
+            boundary_gradient_sum: &mut self.fields.boundary_gradient_sum,
+            boundary_motion_rate: &mut self.fields.boundary_motion_rate,
+            neighbor_count: &mut self.fields.neighbor_count,
+        };
+        if reuse && stats.boundary_placed == 0 {
+            stats.lists_reused = true;
+            self.neighbors.rebuild_from_skin(
+                &kernel,
+                &self.particles.position,
+                &self.boundaries,
+                volume,
+                out,
+            );
+        } else {
+            if reuse {
+                // the boundary changed after all: sort and build as usual
+                self.grid
+                    .sort_order(&self.particles.position, &mut self.order);
+                self.particles.permute(&self.order);
+                self.grid.build_sorted(&self.particles.position);
+            }
+            self.neighbors.build(
+                &kernel,
+                &self.particles.position,
+                &self.grid,
+                &self.boundaries,
+                volume,
+                out,
+            );
+        }
         if n > 0 {
             let (sum, max) = self
                 .fields
@@ -807,6 +841,7 @@ fn record(frame: &mut FrameStats, s: &StepStats, soft_speed: f32) {
     frame.emitted += s.emitted;
     frame.boundary_active = frame.boundary_active.max(s.boundary_active);
     frame.boundary_placed += s.boundary_placed;
+    frame.lists_reused += u32::from(s.lists_reused);
     frame.simulated += s.dt as f64;
     frame.dt_min = frame.dt_min.min(s.dt);
     frame.dt_max = frame.dt_max.max(s.dt);

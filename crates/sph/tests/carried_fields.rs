@@ -50,9 +50,27 @@ fn resting_tank(warm_start: bool) -> FluidWorld {
 /// Mean density iterations per step over steps 60..120 (the first 60 settle the block);
 /// `shuffle` reorders the particles at random before every step.
 fn mean_iterations(world: &mut FluidWorld, shuffle: Option<&mut Rng>) -> f64 {
+    resting_run(world, shuffle).iterations
+}
+
+/// What steps 60..120 of a resting tank did.
+struct RestingRun {
+    /// Mean density iterations per step.
+    iterations: f64,
+    /// Mean over the steps of the mean compression (fraction).
+    compression: f64,
+    /// Steps whose neighbour lists were rebuilt from the last build's candidates.
+    reused: u32,
+}
+
+/// Steps 120 times (`shuffle`: reordering the particles at random before every step) and
+/// sums steps 60..120.
+fn resting_run(world: &mut FluidWorld, shuffle: Option<&mut Rng>) -> RestingRun {
     let mut shuffle = shuffle;
     let mut order: Vec<u32> = Vec::new();
     let mut sum = 0u64;
+    let mut compression = 0.0;
+    let mut reused = 0;
     for step in 0..120 {
         if let Some(rng) = shuffle.as_deref_mut() {
             order.clear();
@@ -66,9 +84,55 @@ fn mean_iterations(world: &mut FluidWorld, shuffle: Option<&mut Rng>) -> f64 {
         let stats = world.step(DT);
         if step >= 60 {
             sum += u64::from(stats.pressure_iterations);
+            compression += f64::from(stats.density_error_avg);
+            reused += u32::from(stats.lists_reused);
         }
     }
-    sum as f64 / 60.0
+    RestingRun {
+        iterations: sum as f64 / 60.0,
+        compression: compression / 60.0,
+        reused,
+    }
+}
+
+#[test]
+fn lists_reused_at_rest_give_what_full_builds_give() {
+    // at rest the lists are rebuilt from the last build's candidates in many steps (measured
+    // 20 of 60: this small tank's surface particles still move about half the skin in a few
+    // steps); shuffled before every step, every particle moves far and every step builds
+    // from the grid
+    let rested = resting_run(&mut resting_tank(true), None);
+    let mut rng = Rng::new(0x5eed_cafe_f00d_0002);
+    let built = resting_run(&mut resting_tank(true), Some(&mut rng));
+    eprintln!(
+        "reused {} of 60 steps: {:.2} iterations, compression {:.4} %; full builds: {:.2}, {:.4} %",
+        rested.reused,
+        rested.iterations,
+        100.0 * rested.compression,
+        built.iterations,
+        100.0 * built.compression
+    );
+    assert!(
+        rested.reused >= 10,
+        "resting water reuses its lists: {}",
+        rested.reused
+    );
+    assert_eq!(
+        built.reused, 0,
+        "particles that moved far are searched anew"
+    );
+    assert!(
+        (rested.compression - built.compression).abs() <= 0.1 * built.compression + 1.0e-6,
+        "the same mean compression: {} against {}",
+        rested.compression,
+        built.compression
+    );
+    assert!(
+        (rested.iterations - built.iterations).abs() <= 0.1 * built.iterations + 0.5,
+        "the same iterations: {:.2} against {:.2}",
+        rested.iterations,
+        built.iterations
+    );
 }
 
 #[test]
