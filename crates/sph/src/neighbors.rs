@@ -538,24 +538,29 @@ impl NeighborLists {
     ///   plain and this step moved no particle more than [`SKIN_CALM`] of the reuse limit.
     ///   A boundary with a kinematic set never reuses and builds plain.
     pub fn plan(&mut self, h: f32, position: &[Vec3], boundary: &Boundaries) -> ListPlan {
+        if boundary.has_kinematic() {
+            self.skin_misses = 0;
+            return ListPlan::Build { skin: false };
+        }
         let limit = 0.5 * LIST_SKIN * h;
         let comparable = self.skin_h == h
             && position.len() == self.particles
             && self.skin_origin.len() == position.len()
             && !position.is_empty();
+        // the largest move since the last build; a non-finite position counts as infinitely
+        // far (a build, which leaves it out of every list, not a reuse that would sum it in)
         let moved = comparable.then(|| {
             position
                 .par_iter()
                 .with_min_len(1024)
                 .zip(self.skin_origin.par_iter())
-                .map(|(x, o)| (*x - *o).length_squared())
+                .map(|(x, o)| {
+                    let d2 = (*x - *o).length_squared();
+                    if d2.is_finite() { d2 } else { f32::INFINITY }
+                })
                 .reduce(|| 0.0, f32::max)
                 .sqrt()
         });
-        if boundary.has_kinematic() {
-            self.skin_misses = 0;
-            return ListPlan::Build { skin: false };
-        }
         let had_skin = self.skin_width > 0.0;
         if had_skin
             && boundary.position.len() == self.skin_boundary_len
@@ -1167,12 +1172,15 @@ mod tests {
             gained > 20,
             "pairs that came within h from the skin: {gained}"
         );
-        // a particle that moved half the skin or more asks for a full build, as does a
-        // change of the particle count or the support radius
+        // a particle that moved half the skin or more asks for a full build, as do a
+        // non-finite position and a change of the particle count or the support radius
         let mut far = moved.clone();
         far[7] = pts[7] + Vec3::X * 1.01 * half;
+        let mut lost = moved.clone();
+        lost[3] = Vec3::splat(f32::NAN);
         for (what, x, h) in [
             ("moved far", &far[..], h),
+            ("a non-finite position", &lost[..], h),
             ("one particle fewer", &moved[1..], h),
             ("another support radius", &moved[..], 0.9 * h),
         ] {
