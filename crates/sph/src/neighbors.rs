@@ -101,6 +101,91 @@ fn keep_headroom<T>(lists: &mut Vec<T>) {
     }
 }
 
+/// What a build sums over one particle's neighbours: its density and the kernel-gradient sums
+/// of [`DensityFields`], in the order the pairs are added (a full build and a rebuild from the
+/// skin add them the same way).
+struct ParticleSums {
+    rho: f32,
+    grad_sum: Vec3,
+    grad_sq: f32,
+    b_grad: Vec3,
+    b_rate: f32,
+    neighbors: u32,
+}
+
+impl ParticleSums {
+    /// The sums of a particle with no neighbour: its own kernel value (volume `volume`).
+    #[inline]
+    fn new(w0: f32, volume: f32) -> Self {
+        Self {
+            rho: w0 * volume,
+            grad_sum: Vec3::ZERO,
+            grad_sq: 0.0,
+            b_grad: Vec3::ZERO,
+            b_rate: 0.0,
+            neighbors: 0,
+        }
+    }
+
+    /// Adds fluid neighbour `j` of particle `i` at x_ij, |x_ij|² = `r2` < h², and pushes it
+    /// to `list`; pairs closer than `coincident` get [`coincident_gradient`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn fluid_pair<K: Kernel>(
+        &mut self,
+        kernel: &K,
+        (i, j): (usize, usize),
+        x_ij: Vec3,
+        r2: f32,
+        volume: f32,
+        (coincident, coincident2): (f32, f32),
+        list: &mut Vec<Neighbor>,
+    ) {
+        self.neighbors += 1;
+        let r = r2.sqrt();
+        let (w, grad) = kernel.w_and_grad(x_ij, r);
+        self.rho += volume * w;
+        let grad = if r2 > coincident2 {
+            grad
+        } else {
+            coincident_gradient(kernel, i, j, coincident)
+        };
+        self.grad_sum += grad * volume;
+        self.grad_sq += grad.length_squared();
+        list.push(Neighbor {
+            index: j as u32,
+            grad,
+        });
+    }
+
+    /// Adds boundary neighbour `j` at x_ij (within h) with volume `psi` and, if it moves,
+    /// velocity `velocity`, and pushes it to `list`.
+    #[inline(always)]
+    fn boundary_pair<K: Kernel>(
+        &mut self,
+        kernel: &K,
+        j: usize,
+        x_ij: Vec3,
+        psi: f32,
+        velocity: Option<Vec3>,
+        list: &mut Vec<Neighbor>,
+    ) {
+        self.neighbors += 1;
+        let r = x_ij.length();
+        let (w, grad) = kernel.w_and_grad(x_ij, r);
+        self.rho += psi * w;
+        let psi_grad = grad * psi;
+        self.b_grad += psi_grad;
+        if let Some(v) = velocity {
+            self.b_rate += v.dot(psi_grad);
+        }
+        list.push(Neighbor {
+            index: j as u32,
+            grad,
+        });
+    }
+}
+
 /// One neighbour: its index (fluid or boundary) and ∇W(x_i − x_j).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Neighbor {
@@ -393,9 +478,7 @@ impl NeighborLists {
                                 }
                             }
                         }
-                        let mut rho = w0 * volume;
-                        let mut grad_sum = Vec3::ZERO;
-                        let mut grad_sq = 0.0;
+                        let mut sums = ParticleSums::new(w0, volume);
                         // Gather the candidates within h without branching on the distance
                         // (a branch taken for about one candidate in seven mispredicts often),
                         // then evaluate the kernel for those only.
@@ -422,7 +505,6 @@ impl NeighborLists {
                             chunk.skin_fluid.extend_from_slice(&buf[..m]);
                             chunk.skin_fluid_start.push(chunk.skin_fluid.len() as u32);
                         }
-                        let mut found = 0u32;
                         for &j in &buf[..m] {
                             let j = j as usize;
                             let x_ij = xi - position[j];
@@ -430,24 +512,16 @@ impl NeighborLists {
                             if skin && r2 >= h2 {
                                 continue;
                             }
-                            found += 1;
-                            let r = r2.sqrt();
-                            let (w, grad) = kernel.w_and_grad(x_ij, r);
-                            rho += volume * w;
-                            let grad = if r2 > coincident2 {
-                                grad
-                            } else {
-                                coincident_gradient(&kernel, i, j, coincident)
-                            };
-                            grad_sum += grad * volume;
-                            grad_sq += grad.length_squared();
-                            chunk.fluid.push(Neighbor {
-                                index: j as u32,
-                                grad,
-                            });
+                            sums.fluid_pair(
+                                &kernel,
+                                (i, j),
+                                x_ij,
+                                r2,
+                                volume,
+                                (coincident, coincident2),
+                                &mut chunk.fluid,
+                            );
                         }
-                        let mut neighbors = found;
-                        let (mut b_grad, mut b_rate) = (Vec3::ZERO, 0.0);
                         let mut m = 0;
                         for (&(a, b), &(lo, hi)) in
                             boundary_cells[..nb].iter().zip(&boundary_boxes[..nb])
@@ -470,37 +544,30 @@ impl NeighborLists {
                                 .skin_boundary_start
                                 .push(chunk.skin_boundary.len() as u32);
                         }
-                        let mut found = 0u32;
                         for &j in &buf[..m] {
                             let j = j as usize;
                             let x_ij = xi - b_pos[j];
                             if skin && x_ij.length_squared() >= h2 {
                                 continue;
                             }
-                            found += 1;
-                            let r = x_ij.length();
-                            let psi = b_vol[j];
-                            let (w, grad) = kernel.w_and_grad(x_ij, r);
-                            rho += psi * w;
-                            let psi_grad = grad * psi;
-                            b_grad += psi_grad;
-                            if j >= moving_from {
-                                b_rate += b_vel[j].dot(psi_grad);
-                            }
-                            chunk.boundary.push(Neighbor {
-                                index: j as u32,
-                                grad,
-                            });
+                            let velocity = (j >= moving_from).then(|| b_vel[j]);
+                            sums.boundary_pair(
+                                &kernel,
+                                j,
+                                x_ij,
+                                b_vol[j],
+                                velocity,
+                                &mut chunk.boundary,
+                            );
                         }
-                        neighbors += found;
                         chunk.fluid_start.push(chunk.fluid.len() as u32);
                         chunk.boundary_start.push(chunk.boundary.len() as u32);
-                        density[local] = rho;
-                        count[local] = neighbors;
-                        gradient_sum[local] = grad_sum + b_grad;
-                        boundary_gradient_sum[local] = b_grad;
-                        boundary_motion_rate[local] = b_rate;
-                        gradient_square_sum[local] = volume * volume * grad_sq;
+                        density[local] = sums.rho;
+                        count[local] = sums.neighbors;
+                        gradient_sum[local] = sums.grad_sum + sums.b_grad;
+                        boundary_gradient_sum[local] = sums.b_grad;
+                        boundary_motion_rate[local] = sums.b_rate;
+                        gradient_square_sum[local] = volume * volume * sums.grad_sq;
                     }
                     keep_headroom(&mut chunk.fluid);
                     keep_headroom(&mut chunk.boundary);
@@ -644,10 +711,7 @@ impl NeighborLists {
                     for local in 0..density.len() {
                         let i = first + local;
                         let xi = position[i];
-                        let mut rho = w0 * volume;
-                        let mut grad_sum = Vec3::ZERO;
-                        let mut grad_sq = 0.0;
-                        let mut neighbors = 0u32;
+                        let mut sums = ParticleSums::new(w0, volume);
                         let (a, b) = (
                             chunk.skin_fluid_start[local] as usize,
                             chunk.skin_fluid_start[local + 1] as usize,
@@ -659,23 +723,16 @@ impl NeighborLists {
                             if r2 >= h2 {
                                 continue;
                             }
-                            neighbors += 1;
-                            let r = r2.sqrt();
-                            let (w, grad) = kernel.w_and_grad(x_ij, r);
-                            rho += volume * w;
-                            let grad = if r2 > coincident2 {
-                                grad
-                            } else {
-                                coincident_gradient(&kernel, i, j, coincident)
-                            };
-                            grad_sum += grad * volume;
-                            grad_sq += grad.length_squared();
-                            chunk.fluid.push(Neighbor {
-                                index: j as u32,
-                                grad,
-                            });
+                            sums.fluid_pair(
+                                &kernel,
+                                (i, j),
+                                x_ij,
+                                r2,
+                                volume,
+                                (coincident, coincident2),
+                                &mut chunk.fluid,
+                            );
                         }
-                        let (mut b_grad, mut b_rate) = (Vec3::ZERO, 0.0);
                         let (a, b) = (
                             chunk.skin_boundary_start[local] as usize,
                             chunk.skin_boundary_start[local + 1] as usize,
@@ -686,29 +743,24 @@ impl NeighborLists {
                             if x_ij.length_squared() >= h2 {
                                 continue;
                             }
-                            neighbors += 1;
-                            let r = x_ij.length();
-                            let psi = b_vol[j];
-                            let (w, grad) = kernel.w_and_grad(x_ij, r);
-                            rho += psi * w;
-                            let psi_grad = grad * psi;
-                            b_grad += psi_grad;
-                            if j >= moving_from {
-                                b_rate += b_vel[j].dot(psi_grad);
-                            }
-                            chunk.boundary.push(Neighbor {
-                                index: j as u32,
-                                grad,
-                            });
+                            let velocity = (j >= moving_from).then(|| b_vel[j]);
+                            sums.boundary_pair(
+                                &kernel,
+                                j,
+                                x_ij,
+                                b_vol[j],
+                                velocity,
+                                &mut chunk.boundary,
+                            );
                         }
                         chunk.fluid_start.push(chunk.fluid.len() as u32);
                         chunk.boundary_start.push(chunk.boundary.len() as u32);
-                        density[local] = rho;
-                        count[local] = neighbors;
-                        gradient_sum[local] = grad_sum + b_grad;
-                        boundary_gradient_sum[local] = b_grad;
-                        boundary_motion_rate[local] = b_rate;
-                        gradient_square_sum[local] = volume * volume * grad_sq;
+                        density[local] = sums.rho;
+                        count[local] = sums.neighbors;
+                        gradient_sum[local] = sums.grad_sum + sums.b_grad;
+                        boundary_gradient_sum[local] = sums.b_grad;
+                        boundary_motion_rate[local] = sums.b_rate;
+                        gradient_square_sum[local] = volume * volume * sums.grad_sq;
                     }
                     keep_headroom(&mut chunk.fluid);
                     keep_headroom(&mut chunk.boundary);
