@@ -56,7 +56,11 @@ fn allocations_per_step_in(
         ));
         world.boundaries.get_mut(id).unwrap().angular_velocity = Vec3::new(1.0, 0.0, 0.0);
     }
-    for _ in 0..600 {
+    // warm: 2.4 s, the block spread and the lists at their largest. After 1.2 s the viscous
+    // runs' water still spreads over the floor and a chunk's wall lists can grow past their
+    // room (four allocations in the counted steps with the implicit viscosity after the solves'
+    // sums were reordered, each a chunk's list growing, none after 2.4 s)
+    for _ in 0..1200 {
         world.step(0.002);
     }
     let pool = rayon::ThreadPoolBuilder::new()

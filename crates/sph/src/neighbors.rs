@@ -9,7 +9,7 @@
 use crate::boundary::Boundaries;
 use crate::grid::{CellGrid, cell_of, neighbor_keys};
 use crate::kernel::Kernel;
-use glam::Vec3;
+use glam::{Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -152,10 +152,7 @@ impl ParticleSums {
         };
         self.grad_sum += grad * volume;
         self.grad_sq += grad.length_squared();
-        list.push(Neighbor {
-            index: j as u32,
-            grad,
-        });
+        list.push(Neighbor::new(j, grad));
     }
 
     /// Adds boundary neighbour `j` at x_ij (within h) with volume `psi` and, if it moves,
@@ -179,20 +176,68 @@ impl ParticleSums {
         if let Some(v) = velocity {
             self.b_rate += v.dot(psi_grad);
         }
-        list.push(Neighbor {
-            index: j as u32,
-            grad,
-        });
+        list.push(Neighbor::new(j, grad));
     }
 }
 
-/// One neighbour: its index (fluid or boundary) and ∇W(x_i − x_j).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Neighbor {
+/// One neighbour: its index (fluid or boundary) and ∇W(x_i − x_j), packed in one aligned
+/// 16-byte SIMD word (the gradient in x, y, z; the index in w) so that the solves' pair loops
+/// load a neighbour with one instruction and sum in SIMD lanes ([`Neighbor::grad_simd`]).
+///
+/// The index is kept as the bits of a normal float (`INDEX_BITS | index`, never a denormal,
+/// an infinity or a NaN), so the w lane those loops compute alongside costs no slow path.
+#[derive(Clone, Copy, Default, PartialEq)]
+#[repr(transparent)]
+pub struct Neighbor(Vec4);
+
+/// The float exponent bits set in a [`Neighbor`]'s w lane: the lane holds 2.0 or more.
+const INDEX_BITS: u32 = 0x4000_0000;
+
+impl Neighbor {
+    /// The largest index a neighbour can hold (about 10⁹: more than any particle budget,
+    /// [`crate::settings::MAX_PARTICLE_BUDGET`]); the w lane stays a finite float below it.
+    pub const MAX_INDEX: usize = 0x3F7F_FFFF;
+
+    /// Neighbour `index` (at most [`Neighbor::MAX_INDEX`]) with kernel gradient `grad`.
+    #[inline(always)]
+    pub fn new(index: usize, grad: Vec3) -> Self {
+        debug_assert!(
+            index <= Self::MAX_INDEX,
+            "neighbour index {index} out of range"
+        );
+        Self(grad.extend(f32::from_bits(INDEX_BITS | index as u32)))
+    }
+
     /// Index of the neighbour in the fluid or boundary arrays.
-    pub index: u32,
+    #[inline(always)]
+    pub fn index(self) -> usize {
+        (self.0.w.to_bits() & !INDEX_BITS) as usize
+    }
+
     /// Kernel gradient with respect to x_i.
-    pub grad: Vec3,
+    #[inline(always)]
+    pub fn grad(self) -> Vec3 {
+        self.0.truncate()
+    }
+
+    /// The kernel gradient in SIMD lanes x, y, z; lane w holds a finite float that means
+    /// nothing (sums over it must drop it, as [`Vec3A`]'s do).
+    #[inline(always)]
+    pub fn grad_simd(self) -> Vec3A {
+        Vec3A::from_vec4(self.0)
+    }
+}
+
+// every fluid particle a world may hold has an index a neighbour can keep
+const _: () = assert!(Neighbor::MAX_INDEX >= crate::settings::MAX_PARTICLE_BUDGET);
+
+impl std::fmt::Debug for Neighbor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Neighbor")
+            .field("index", &self.index())
+            .field("grad", &self.grad())
+            .finish()
+    }
 }
 
 /// The neighbour lists of [`CHUNK`] consecutive particles.
@@ -829,6 +874,22 @@ impl NeighborLists {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_neighbour_keeps_its_index_and_gradient_with_a_normal_float_in_w() {
+        let grad = Vec3::new(-1.5e-3, 2.0e7, -0.0);
+        for index in [0, 1, 12_345, 50_000_000, Neighbor::MAX_INDEX] {
+            let n = Neighbor::new(index, grad);
+            assert_eq!(n.index(), index);
+            assert_eq!(n.grad(), grad);
+            assert_eq!(Vec3::from(n.grad_simd()), grad);
+            // what the pair loops compute alongside in lane w must not take a slow path
+            let w = n.0.w;
+            assert!(w.is_normal() && w >= 2.0, "index {index}: w lane {w}");
+        }
+        assert_eq!(std::mem::size_of::<Neighbor>(), 16);
+        assert_eq!(std::mem::align_of::<Neighbor>(), 16);
+    }
     use crate::boundary::{BoundaryMotion, BoundarySet, Pose};
     use crate::kernel::CubicSpline;
     use glam::Quat;
@@ -964,7 +1025,7 @@ mod tests {
             assert_eq!(lists.boundary_active(), near);
             let mut total = 0;
             for i in 0..pts.len() {
-                let mut got: Vec<u32> = lists.fluid(i).iter().map(|n| n.index).collect();
+                let mut got: Vec<u32> = lists.fluid(i).iter().map(|n| n.index() as u32).collect();
                 got.sort_unstable();
                 let want: Vec<u32> = (0..pts.len() as u32)
                     .filter(|&j| {
@@ -972,7 +1033,8 @@ mod tests {
                     })
                     .collect();
                 assert_eq!(got, want, "fluid neighbours of {i} at {}", pts[i]);
-                let mut got_b: Vec<u32> = lists.boundary(i).iter().map(|n| n.index).collect();
+                let mut got_b: Vec<u32> =
+                    lists.boundary(i).iter().map(|n| n.index() as u32).collect();
                 got_b.sort_unstable();
                 let want_b: Vec<u32> = (0..b.position.len() as u32)
                     .filter(|&j| (pts[i] - b.position[j as usize]).length_squared() < h * h)
@@ -1197,8 +1259,8 @@ mod tests {
         let mut gained = 0;
         for i in 0..n {
             let (want_fluid, want_wall, want_rho) = brute_force(&k, i, &moved, &b, volume);
-            let mut fluid: Vec<u32> = lists.fluid(i).iter().map(|e| e.index).collect();
-            let mut wall: Vec<u32> = lists.boundary(i).iter().map(|e| e.index).collect();
+            let mut fluid: Vec<u32> = lists.fluid(i).iter().map(|e| e.index() as u32).collect();
+            let mut wall: Vec<u32> = lists.boundary(i).iter().map(|e| e.index() as u32).collect();
             fluid.sort_unstable();
             wall.sort_unstable();
             assert_eq!(fluid, want_fluid, "{i}: fluid neighbours");
@@ -1210,9 +1272,10 @@ mod tests {
                 d[i]
             );
             for e in lists.fluid(i) {
-                let x = moved[i] - moved[e.index as usize];
+                let x = moved[i] - moved[e.index()];
                 assert!(
-                    (e.grad - k.grad_w(x, x.length())).length() < 1e-3 * e.grad.length().max(1.0)
+                    (e.grad() - k.grad_w(x, x.length())).length()
+                        < 1e-3 * e.grad().length().max(1.0)
                 );
             }
             gained += want_fluid

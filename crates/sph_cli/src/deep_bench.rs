@@ -785,6 +785,8 @@ pub struct HydroResult {
     pub divergence_iterations: f64,
     /// Largest speed at the end (m/s).
     pub max_speed: f32,
+    /// Largest speed of each of the last 100 steps, averaged (m/s).
+    pub window_max_speed: f64,
     /// Particles lost.
     pub lost: usize,
 }
@@ -823,6 +825,7 @@ pub fn hydrostatic_probe(
         iterations: settled.iterations,
         divergence_iterations: settled.divergence_iterations,
         max_speed: settled.max_speed,
+        window_max_speed: settled.window_max_speed,
         lost: settled.lost,
     })
 }

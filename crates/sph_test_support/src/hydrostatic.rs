@@ -82,6 +82,7 @@ pub fn settled_profile(
             let mean_sq =
                 v.iter().map(|v| v.length_squared() as f64).sum::<f64>() / v.len().max(1) as f64;
             out.rms_speed += mean_sq.sqrt() * w;
+            out.window_max_speed += st.max_speed as f64 * w;
             out.last = Some(p);
         }
         out.max_speed = st.max_speed;
@@ -105,8 +106,11 @@ pub struct SettledProfile {
     pub divergence_iterations: f64,
     /// Rms speed of the fluid over the window (m/s).
     pub rms_speed: f64,
-    /// Largest speed at the last step (m/s).
+    /// Largest speed at the last step (m/s): one step's read-out, which a pressure pulse in
+    /// that step can double (see `window_max_speed`).
     pub max_speed: f32,
+    /// Largest speed of each step averaged over the window (m/s).
+    pub window_max_speed: f64,
     /// Particles lost over the run.
     pub lost: usize,
     /// The last step's profile.

@@ -53,10 +53,10 @@ impl Effect for BoundaryFriction {
                 let (xi, vi) = (position[i], velocity[i]);
                 let mut sum = Vec3::ZERO;
                 for n in boundary {
-                    let k = n.index as usize;
+                    let k = n.index();
                     let x_ib = xi - b_pos[k];
                     let v_ib = vi - b_vel[k];
-                    sum += n.grad * (b_vol[k] * v_ib.dot(x_ib) / (x_ib.length_squared() + eps));
+                    sum += n.grad() * (b_vol[k] * v_ib.dot(x_ib) / (x_ib.length_squared() + eps));
                 }
                 *a += sum * (scale / density[i]);
                 0.0

@@ -88,19 +88,19 @@ impl Operator {
         let (xi, ui, rho_i) = (ctx.position[i], u[i], ctx.density[i]);
         let mut lu = Vec3::ZERO;
         for n in fluid {
-            let j = n.index as usize;
+            let j = n.index();
             let x_ij = xi - ctx.position[j];
             let c = 2.0 / ((rho_i + ctx.density[j]) * (x_ij.length_squared() + self.eps));
-            lu += n.grad * (c * (ui - u[j]).dot(x_ij));
+            lu += n.grad() * (c * (ui - u[j]).dot(x_ij));
         }
         let mut au = ui - lu * self.fluid;
         if self.boundary > 0.0 {
             let (b_pos, b_vol) = (&ctx.boundary.position, &ctx.boundary.volume);
             let mut lb = Vec3::ZERO;
             for n in boundary {
-                let k = n.index as usize;
+                let k = n.index();
                 let x_ib = xi - b_pos[k];
-                lb += n.grad * (b_vol[k] * ui.dot(x_ib) / (x_ib.length_squared() + self.eps));
+                lb += n.grad() * (b_vol[k] * ui.dot(x_ib) / (x_ib.length_squared() + self.eps));
             }
             au -= lb * (self.boundary / rho_i);
         }
@@ -162,11 +162,10 @@ impl Effect for ImplicitViscosity {
                 let (xi, rho_i) = (ctx.position[i], ctx.density[i]);
                 let mut diag = Mat3::ZERO;
                 for nb in fluid {
-                    let x_ij = xi - ctx.position[nb.index as usize];
+                    let x_ij = xi - ctx.position[nb.index()];
                     let c = 2.0
-                        / ((rho_i + ctx.density[nb.index as usize])
-                            * (x_ij.length_squared() + op.eps));
-                    diag += outer(nb.grad * c, x_ij);
+                        / ((rho_i + ctx.density[nb.index()]) * (x_ij.length_squared() + op.eps));
+                    diag += outer(nb.grad() * c, x_ij);
                 }
                 let mut diag = Mat3::IDENTITY - diag * op.fluid;
                 let mut rhs = x[i];
@@ -174,11 +173,11 @@ impl Effect for ImplicitViscosity {
                     let mut wall = Vec3::ZERO;
                     let mut block = Mat3::ZERO;
                     for nb in boundary {
-                        let k = nb.index as usize;
+                        let k = nb.index();
                         let x_ib = xi - b_pos[k];
                         let c = b_vol[k] / (x_ib.length_squared() + op.eps);
-                        block += outer(nb.grad * c, x_ib);
-                        wall += nb.grad * (c * b_vel[k].dot(x_ib));
+                        block += outer(nb.grad() * c, x_ib);
+                        wall += nb.grad() * (c * b_vel[k].dot(x_ib));
                     }
                     let s = op.boundary / rho_i;
                     diag -= block * s;

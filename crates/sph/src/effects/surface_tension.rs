@@ -204,7 +204,7 @@ impl Effect for SurfaceTension {
             ctx.neighbors.par_update(normals, |_i, fluid, _b, n_i| {
                 let mut sum = Vec3::ZERO;
                 for n in fluid {
-                    sum += n.grad * inv_density[n.index as usize];
+                    sum += n.grad() * inv_density[n.index()];
                 }
                 *n_i = sum * (h * volume);
                 0.0
@@ -221,7 +221,7 @@ impl Effect for SurfaceTension {
                     let (rho_i, n_i) = (density[i], normals[i]);
                     let mut st = Vec3::ZERO;
                     for n in fluid {
-                        let j = n.index as usize;
+                        let j = n.index();
                         let k_ij = 2.0 / (rho_i + density[j]);
                         let x_ij = xi - position[j];
                         let r = x_ij.length();
@@ -236,7 +236,7 @@ impl Effect for SurfaceTension {
                 if beta > 0.0 && !boundary.is_empty() {
                     let mut ad = Vec3::ZERO;
                     for n in boundary {
-                        let k = n.index as usize;
+                        let k = n.index();
                         let x_ib = xi - b_pos[k];
                         let r = x_ib.length();
                         if r > 1.0e-9 {

@@ -100,10 +100,11 @@ pub fn add_viscosity<K: Kernel>(
                 let (xi, vi) = (position[i], velocity[i]);
                 let mut sum = Vec3::ZERO;
                 for n in fluid {
-                    let j = n.index as usize;
+                    let j = n.index();
                     let x_ij = xi - position[j];
                     let v_ij = vi - velocity[j];
-                    sum += n.grad * (v_ij.dot(x_ij) / ((x_ij.length_squared() + eps) * density[j]));
+                    sum +=
+                        n.grad() * (v_ij.dot(x_ij) / ((x_ij.length_squared() + eps) * density[j]));
                 }
                 *a += sum * scale;
                 0.0
@@ -115,7 +116,7 @@ pub fn add_viscosity<K: Kernel>(
                 let (xi, vi) = (position[i], velocity[i]);
                 let mut sum = Vec3::ZERO;
                 for n in fluid {
-                    let j = n.index as usize;
+                    let j = n.index();
                     let r = (xi - position[j]).length();
                     sum += (velocity[j] - vi) * (kernel.laplacian(r) / density[j]);
                 }

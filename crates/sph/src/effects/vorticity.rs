@@ -41,8 +41,8 @@ pub fn curl<K: Kernel>(ctx: &EffectContext<'_, K>, velocity: &[Vec3], omega: &mu
         let vi = velocity[i];
         let mut sum = Vec3::ZERO;
         for n in fluid {
-            let j = n.index as usize;
-            sum += (vi - velocity[j]).cross(n.grad) / density[j];
+            let j = n.index();
+            sum += (vi - velocity[j]).cross(n.grad()) / density[j];
         }
         *w = sum * volume;
         0.0
@@ -73,8 +73,8 @@ impl Effect for VorticityConfinement {
             let mag_i = wi.length();
             let mut eta = Vec3::ZERO;
             for n in fluid {
-                let j = n.index as usize;
-                eta += n.grad * ((omega[j].length() - mag_i) / density[j]);
+                let j = n.index();
+                eta += n.grad() * ((omega[j].length() - mag_i) / density[j]);
             }
             // N_i = η_i/|η_i| (the factor V of η cancels)
             let len = eta.length();

@@ -40,7 +40,7 @@ impl Effect for Xsph {
             let (xi, vi, rho_i) = (position[i], velocity[i], density[i]);
             let mut sum = Vec3::ZERO;
             for n in fluid {
-                let j = n.index as usize;
+                let j = n.index();
                 let w = kernel.w((xi - position[j]).length());
                 sum += (velocity[j] - vi) * (2.0 * w / (rho_i + density[j]));
             }

@@ -57,7 +57,7 @@
 use super::{Fields, PressureSolver, StepContext};
 use crate::kernel::Kernel;
 use crate::neighbors::{Neighbor, NeighborLists};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 /// Carried particle field of the density solve's pressure variable κ = ρ0 p / ρ² (m²/s²),
@@ -217,8 +217,8 @@ struct WallTerms<'a> {
 impl WallTerms<'_> {
     /// Σ_b Ψ_b ∇W_ib of particle i, times the factor.
     #[inline]
-    fn grad(&self, i: usize) -> Vec3 {
-        self.grad[i] * self.factor
+    fn grad(&self, i: usize) -> Vec3A {
+        Vec3A::from(self.grad[i]) * self.factor
     }
 
     /// Σ_b Ψ_b v_b·∇W_ib of particle i, times the factor.
@@ -241,13 +241,15 @@ struct Work {
     /// (A direction)_i.
     product: Vec<f32>,
     /// Jᵀ direction.
-    push: Vec<Vec3>,
+    push: Vec<Vec3A>,
     /// Takes part in the solve (active set).
     active: Vec<bool>,
     /// Velocities of the drift part of a split density solve.
-    drift_velocity: Vec<Vec3>,
+    drift_velocity: Vec<Vec3A>,
     /// κ of the drift part of a split density solve.
     drift_kappa: Vec<f32>,
+    /// The velocities in SIMD lanes while a solve runs (see `pair_dot`).
+    velocity: Vec<Vec3A>,
 }
 
 impl Work {
@@ -256,7 +258,7 @@ impl Work {
         self.direction.resize(n, 0.0);
         self.precond.resize(n, 0.0);
         self.product.resize(n, 0.0);
-        self.push.resize(n, Vec3::ZERO);
+        self.push.resize(n, Vec3A::ZERO);
         self.active.resize(n, false);
     }
 }
@@ -310,33 +312,57 @@ impl Solve {
     }
 }
 
+/// Σ_j (a_i − a_j)·∇W_ij over particle i's fluid neighbours, in SIMD lanes with two sums in
+/// flight: the pair loop of every solve (one aligned load per neighbour, no shuffle per pair;
+/// about a fifth less time than three-float vectors, `docs/performance.md`).
+#[inline(always)]
+fn pair_dot(ai: Vec3A, fluid: &[Neighbor], a: &[Vec3A]) -> f32 {
+    let (mut s0, mut s1) = (Vec3A::ZERO, Vec3A::ZERO);
+    let mut pairs = fluid.chunks_exact(2);
+    for p in &mut pairs {
+        s0 += (ai - a[p[0].index()]) * p[0].grad_simd();
+        s1 += (ai - a[p[1].index()]) * p[1].grad_simd();
+    }
+    if let [p] = pairs.remainder() {
+        s0 += (ai - a[p.index()]) * p.grad_simd();
+    }
+    (s0 + s1).element_sum()
+}
+
+/// Σ_j (k_i + k_j) ∇W_ij over particle i's fluid neighbours, in SIMD lanes (see [`pair_dot`]).
+#[inline(always)]
+fn pair_push(ki: f32, fluid: &[Neighbor], k: &[f32]) -> Vec3A {
+    let (mut s0, mut s1) = (Vec3A::ZERO, Vec3A::ZERO);
+    let mut pairs = fluid.chunks_exact(2);
+    for p in &mut pairs {
+        s0 += p[0].grad_simd() * (ki + k[p[0].index()]);
+        s1 += p[1].grad_simd() * (ki + k[p[1].index()]);
+    }
+    if let [p] = pairs.remainder() {
+        s0 += p.grad_simd() * (ki + k[p.index()]);
+    }
+    s0 + s1
+}
+
 /// Rate of density change Σ_j V (v_i − v_j)·∇W_ij + Σ_b Ψ_b (v_i − v_b)·∇W_ib.
 #[inline]
 fn density_rate(
     i: usize,
     fluid: &[Neighbor],
-    velocity: &[Vec3],
+    velocity: &[Vec3A],
     volume: f32,
     walls: WallTerms<'_>,
 ) -> f32 {
     let vi = velocity[i];
-    let mut rate = 0.0;
-    for n in fluid {
-        rate += (vi - velocity[n.index as usize]).dot(n.grad);
-    }
-    rate * volume + vi.dot(walls.grad(i)) - walls.rate(i)
+    pair_dot(vi, fluid, velocity) * volume + vi.dot(walls.grad(i)) - walls.rate(i)
 }
 
 /// (J w)_i = Σ_j V (w_i − w_j)·∇W_ij + Σ_b Ψ_b w_i·∇W_ib: the density rate a velocity field w
 /// causes with the walls at rest.
 #[inline]
-fn jacobian(i: usize, fluid: &[Neighbor], w: &[Vec3], volume: f32, walls: WallTerms<'_>) -> f32 {
+fn jacobian(i: usize, fluid: &[Neighbor], w: &[Vec3A], volume: f32, walls: WallTerms<'_>) -> f32 {
     let wi = w[i];
-    let mut rate = 0.0;
-    for n in fluid {
-        rate += (wi - w[n.index as usize]).dot(n.grad);
-    }
-    rate * volume + wi.dot(walls.grad(i))
+    pair_dot(wi, fluid, w) * volume + wi.dot(walls.grad(i))
 }
 
 /// (Jᵀk)_i = Σ_j V (k_i + k_j) ∇W_ij + Σ_b Ψ_b k_i ∇W_ib of particle i.
@@ -347,18 +373,14 @@ fn transpose_at(
     k: &[f32],
     volume: f32,
     walls: WallTerms<'_>,
-) -> Vec3 {
+) -> Vec3A {
     let ki = k[i];
-    let mut a = Vec3::ZERO;
-    for n in fluid {
-        a += n.grad * (ki + k[n.index as usize]);
-    }
-    a * volume + walls.grad(i) * ki
+    pair_push(ki, fluid, k) * volume + walls.grad(i) * ki
 }
 
 /// (Jᵀk)_i of every particle into `out`.
 fn transpose(
-    out: &mut [Vec3],
+    out: &mut [Vec3A],
     k: &[f32],
     neighbors: &NeighborLists,
     volume: f32,
@@ -372,7 +394,7 @@ fn transpose(
 
 /// v_i −= dt (Jᵀ Δκ)_i = dt (Σ_j V (Δκ_i + Δκ_j) ∇W_ij + Σ_b Ψ_b Δκ_i ∇W_ib).
 fn apply_increment(
-    velocity: &mut [Vec3],
+    velocity: &mut [Vec3A],
     delta: &[f32],
     neighbors: &NeighborLists,
     volume: f32,
@@ -418,7 +440,7 @@ impl SolveInput<'_> {
 
     /// Predicted compression of particle i from the velocities.
     #[inline]
-    fn predicted(&self, i: usize, fluid: &[Neighbor], v: &[Vec3]) -> f32 {
+    fn predicted(&self, i: usize, fluid: &[Neighbor], v: &[Vec3A]) -> f32 {
         let rate = density_rate(i, fluid, v, self.volume, self.walls);
         match self.which {
             Solve::Density => {
@@ -442,7 +464,7 @@ impl SolveInput<'_> {
     }
 
     /// error ← predicted compression of every particle; returns the mean compression.
-    fn predict_all(&self, error: &mut [f32], velocity: &[Vec3]) -> f32 {
+    fn predict_all(&self, error: &mut [f32], velocity: &[Vec3A]) -> f32 {
         let n = error.len().max(1) as f64;
         let sum = self.neighbors.par_update(error, |i, fluid, _, e| {
             *e = self.predicted(i, fluid, velocity);
@@ -481,7 +503,7 @@ fn compression(error: &[f32], kappa: &[f32]) -> (f32, f32) {
 fn warm_start_full(
     input: &SolveInput<'_>,
     kappa: &mut [f32],
-    velocity: &mut [Vec3],
+    velocity: &mut [Vec3A],
     warm_start: bool,
 ) {
     let eligible_only = input.which == Solve::Divergence;
@@ -512,7 +534,7 @@ fn warm_start_full(
 fn solve_projected_jacobi(
     input: &SolveInput<'_>,
     kappa: &mut [f32],
-    velocity: &mut [Vec3],
+    velocity: &mut [Vec3A],
     work: &mut Work,
     warm_start: bool,
     omega: f32,
@@ -523,7 +545,7 @@ fn solve_projected_jacobi(
     let delta = &mut work.direction;
     let mut iterations = 0;
     loop {
-        let v: &[Vec3] = velocity;
+        let v: &[Vec3A] = velocity;
         let n = delta.len().max(1) as f64;
         let k: &[f32] = kappa;
         let sum = neighbors.par_update(delta, |i, fluid, _, d| {
@@ -553,7 +575,7 @@ fn solve_projected_jacobi(
 fn solve_cg(
     input: &SolveInput<'_>,
     kappa: &mut [f32],
-    velocity: &mut [Vec3],
+    velocity: &mut [Vec3A],
     work: &mut Work,
     warm_start: bool,
 ) -> (u32, f32) {
@@ -615,7 +637,7 @@ fn solve_cg(
                 break;
             }
             transpose(push, direction, neighbors, volume, walls);
-            let w: &[Vec3] = push;
+            let w: &[Vec3A] = push;
             let p: &[f32] = direction;
             let pq = neighbors.par_update(product, |i, fluid, _, q| {
                 *q = jacobian(i, fluid, w, volume, walls);
@@ -695,7 +717,7 @@ fn solve_cg(
             for (v, w) in velocity.iter_mut().zip(push.iter()) {
                 *v -= *w * dt;
             }
-            let w: &[Vec3] = push;
+            let w: &[Vec3A] = push;
             neighbors.par_update(product, |i, fluid, _, q| {
                 *q = jacobian(i, fluid, w, volume, walls);
                 0.0
@@ -723,7 +745,7 @@ fn solve_cg(
 fn solve_cg_split(
     input: &SolveInput<'_>,
     kappa: &mut [f32],
-    velocity: &mut [Vec3],
+    velocity: &mut [Vec3A],
     work: &mut Work,
     warm_start: bool,
     shift: &mut Vec<Vec3>,
@@ -752,18 +774,20 @@ fn solve_cg_split(
         .par_iter_mut()
         .with_min_len(MIN_LEN)
         .zip(drift_velocity.par_iter().zip(velocity.par_iter()))
-        .for_each(|(x, (u, v))| *x = (*u - *v) * input.dt);
+        .for_each(|(x, (u, v))| *x = Vec3::from((*u - *v) * input.dt));
     work.drift_velocity = drift_velocity;
     work.drift_kappa = drift_kappa;
     (pressure_iterations + drift_iterations, error)
 }
 
 impl Dfsph {
-    /// The old Jacobi scheme ([`DfsphMethod::Jacobi`]), exactly as before the other methods
-    /// were added; returns (iterations, final mean error, hit the cap).
+    /// The old Jacobi scheme ([`DfsphMethod::Jacobi`]), the iteration as it was before the
+    /// other methods were added, on `velocity` (the solve's SIMD copy); returns (iterations,
+    /// final mean error, hit the cap).
     fn solve_legacy<K: Kernel>(
         &self,
         ctx: &mut StepContext<'_, K>,
+        velocity: &mut [Vec3A],
         which: Solve,
     ) -> (u32, f32, bool) {
         let n = ctx.position.len();
@@ -786,6 +810,7 @@ impl Dfsph {
         let kappa = ctx.carried.expect_mut(which.carried_field());
         let fields = &mut *ctx.fields;
         let delta = &mut fields.scratch;
+
         let density = &fields.density;
         let factor = &self.factor;
         let count = &fields.neighbor_count;
@@ -802,9 +827,9 @@ impl Dfsph {
         // share of last step's κ; the others from zero. Increments are never negative, so the
         // start must not overshoot: only WARM_START_SHARE of the old value is reused.
         if self.warm_start {
-            let velocity: &[Vec3] = ctx.velocity;
+            let v: &[Vec3A] = velocity;
             neighbors.par_update2(delta, kappa, |i, fluid, _, d, k| {
-                let rate = density_rate(i, fluid, velocity, volume, walls);
+                let rate = density_rate(i, fluid, v, volume, walls);
                 let compressing = match which {
                     Solve::Density => density[i] + dt * rate > 1.0,
                     Solve::Divergence => rate > 0.0 && count[i] >= SURFACE_NEIGHBORS,
@@ -817,7 +842,7 @@ impl Dfsph {
                 *d = *k;
                 0.0
             });
-            apply_increment(ctx.velocity, delta, neighbors, volume, walls, dt);
+            apply_increment(velocity, delta, neighbors, volume, walls, dt);
         } else {
             kappa.iter_mut().for_each(|k| *k = 0.0);
         }
@@ -826,9 +851,9 @@ impl Dfsph {
         let mut error;
         loop {
             // residual and κ increment of every particle
-            let velocity: &[Vec3] = ctx.velocity;
+            let v: &[Vec3A] = velocity;
             let error_sum = neighbors.par_update(delta, |i, fluid, _, d| {
-                let rate = density_rate(i, fluid, velocity, volume, walls);
+                let rate = density_rate(i, fluid, v, volume, walls);
                 let (residual, increment) = match which {
                     Solve::Density => {
                         let predicted = density[i] + dt * rate - 1.0;
@@ -849,7 +874,7 @@ impl Dfsph {
             if (error <= tolerance && iterations >= min_iter) || iterations >= max_iter {
                 break;
             }
-            apply_increment(ctx.velocity, delta, neighbors, volume, walls, dt);
+            apply_increment(velocity, delta, neighbors, volume, walls, dt);
             for (k, d) in kappa.iter_mut().zip(delta.iter()) {
                 *k += d;
             }
@@ -860,9 +885,28 @@ impl Dfsph {
 
     /// Runs one solve; returns (iterations, final mean error, hit the cap).
     fn solve<K: Kernel>(&mut self, ctx: &mut StepContext<'_, K>, which: Solve) -> (u32, f32, bool) {
-        if self.method == DfsphMethod::Jacobi {
-            return self.solve_legacy(ctx, which);
+        // the solves run on the velocities in SIMD lanes (see `pair_dot`)
+        let mut velocity = std::mem::take(&mut self.work.velocity);
+        velocity.clear();
+        velocity.extend(ctx.velocity.iter().map(|&v| Vec3A::from(v)));
+        let result = match self.method {
+            DfsphMethod::Jacobi => self.solve_legacy(ctx, &mut velocity, which),
+            _ => self.solve_methods(ctx, &mut velocity, which),
+        };
+        for (v, a) in ctx.velocity.iter_mut().zip(&velocity) {
+            *v = Vec3::from(*a);
         }
+        self.work.velocity = velocity;
+        result
+    }
+
+    /// The solves of the methods other than [`DfsphMethod::Jacobi`] on `velocity`.
+    fn solve_methods<K: Kernel>(
+        &mut self,
+        ctx: &mut StepContext<'_, K>,
+        velocity: &mut [Vec3A],
+        which: Solve,
+    ) -> (u32, f32, bool) {
         let n = ctx.position.len();
         if n == 0 {
             return (0, 0.0, false);
@@ -925,7 +969,7 @@ impl Dfsph {
             DfsphMethod::ProjectedJacobi { omega } => solve_projected_jacobi(
                 &input,
                 kappa,
-                ctx.velocity,
+                velocity,
                 &mut self.work,
                 self.warm_start,
                 omega,
@@ -934,14 +978,14 @@ impl Dfsph {
                 solve_cg_split(
                     &input,
                     kappa,
-                    ctx.velocity,
+                    velocity,
                     &mut self.work,
                     self.warm_start,
                     position_shift,
                 )
             }
             DfsphMethod::ConjugateGradient => {
-                solve_cg(&input, kappa, ctx.velocity, &mut self.work, self.warm_start)
+                solve_cg(&input, kappa, velocity, &mut self.work, self.warm_start)
             }
         };
         (iterations, error, error > tolerance)

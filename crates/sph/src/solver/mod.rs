@@ -233,11 +233,11 @@ pub(crate) fn apply_symmetric_pressure<K: Kernel>(ctx: &mut StepContext<'_, K>, 
             let ki = kappa[i];
             let mut a = Vec3::ZERO;
             for n in fluid {
-                a -= n.grad * (volume * (ki + kappa[n.index as usize]));
+                a -= n.grad() * (volume * (ki + kappa[n.index()]));
             }
             if ki != 0.0 {
                 for n in boundary {
-                    a -= n.grad * (b_vol[n.index as usize] * ki);
+                    a -= n.grad() * (b_vol[n.index()] * ki);
                 }
             }
             *v += a * dt;

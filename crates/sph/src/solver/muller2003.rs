@@ -40,13 +40,13 @@ impl PressureSolver for Muller2003 {
                 // a_i = −Σ_j V (p_i + p_j) / (2 ρ0 ρ̂_i ρ̂_j) ∇W_ij
                 let mut a = Vec3::ZERO;
                 for n in fluid {
-                    let j = n.index as usize;
-                    a -= n.grad * (volume * (pi + pressure[j]) / (2.0 * density[j]));
+                    let j = n.index();
+                    a -= n.grad() * (volume * (pi + pressure[j]) / (2.0 * density[j]));
                 }
                 let pb = pi.max(0.0);
                 if pb > 0.0 {
                     for n in boundary {
-                        a -= n.grad * (b_vol[n.index as usize] * pb / rhoi);
+                        a -= n.grad() * (b_vol[n.index()] * pb / rhoi);
                     }
                 }
                 *v += a * (dt / (rho0 * rhoi));
