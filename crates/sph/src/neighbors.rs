@@ -340,6 +340,45 @@ pub struct DensityFields<'a> {
     pub neighbor_count: &'a mut [u32],
 }
 
+impl DensityFields<'_> {
+    /// Runs `f(chunk index, chunk, the fields of its particles)` for every chunk of `chunks`
+    /// in parallel: the fields split into [`CHUNK`]-long pieces, one per chunk.
+    fn par_chunks(
+        self,
+        chunks: &mut [NeighborChunk],
+        f: impl Fn(usize, &mut NeighborChunk, DensityFields<'_>) + Sync + Send,
+    ) {
+        chunks
+            .par_iter_mut()
+            .zip(self.density.par_chunks_mut(CHUNK))
+            .zip(self.gradient_sum.par_chunks_mut(CHUNK))
+            .zip(self.gradient_square_sum.par_chunks_mut(CHUNK))
+            .zip(self.neighbor_count.par_chunks_mut(CHUNK))
+            .zip(self.boundary_gradient_sum.par_chunks_mut(CHUNK))
+            .zip(self.boundary_motion_rate.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(
+                |(
+                    ci,
+                    (
+                        (((((chunk, density), gradient_sum), gradient_square_sum), count), b_grad),
+                        b_rate,
+                    ),
+                )| {
+                    let fields = DensityFields {
+                        density,
+                        gradient_sum,
+                        gradient_square_sum,
+                        boundary_gradient_sum: b_grad,
+                        boundary_motion_rate: b_rate,
+                        neighbor_count: count,
+                    };
+                    f(ci, chunk, fields);
+                },
+            );
+    }
+}
+
 impl NeighborLists {
     /// Number of particles the lists were built for.
     pub fn len(&self) -> usize {
@@ -423,201 +462,172 @@ impl NeighborLists {
             grid.cell_size()
         );
         let (read, build) = self.read.begin(b_pos.len());
-        let DensityFields {
-            density,
-            gradient_sum,
-            gradient_square_sum,
-            boundary_gradient_sum,
-            boundary_motion_rate,
-            neighbor_count,
-        } = out;
-        self.chunks[..self.active]
-            .par_iter_mut()
-            .zip(density.par_chunks_mut(CHUNK))
-            .zip(gradient_sum.par_chunks_mut(CHUNK))
-            .zip(gradient_square_sum.par_chunks_mut(CHUNK))
-            .zip(neighbor_count.par_chunks_mut(CHUNK))
-            .zip(boundary_gradient_sum.par_chunks_mut(CHUNK))
-            .zip(boundary_motion_rate.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(
-                |(
-                    ci,
-                    (
-                        (
-                            ((((chunk, density), gradient_sum), gradient_square_sum), count),
-                            boundary_gradient_sum,
-                        ),
-                        boundary_motion_rate,
-                    ),
-                )| {
-                    // the constants in locals, not read through the closure's references
-                    // (which the pushes below make the compiler reload per candidate)
-                    let (kernel, h2, volume, coincident2) = (*kernel, h2, volume, coincident2);
-                    let first = ci * CHUNK;
-                    chunk.boundary_read = 0;
-                    chunk.skin_fluid.clear();
-                    chunk.skin_fluid_start.clear();
-                    chunk.skin_boundary.clear();
-                    chunk.skin_boundary_start.clear();
-                    chunk.skin_fluid_start.push(0);
-                    chunk.skin_boundary_start.push(0);
-                    if skin {
-                        // skin builds are rare: their candidate lists get room for the
-                        // (1 + skin)³ ≈ 1.16 times as many candidates as the largest lists
-                        // within h this chunk has held, so that they do not grow (allocate)
-                        // build after build
-                        let room = |lists: usize| lists + lists / 4;
-                        chunk.skin_fluid.reserve(room(chunk.fluid.capacity()));
-                        chunk.skin_boundary.reserve(room(chunk.boundary.capacity()));
-                        chunk.skin_fluid_start.reserve(CHUNK + 1);
-                        chunk.skin_boundary_start.reserve(CHUNK + 1);
+        out.par_chunks(&mut self.chunks[..self.active], |ci, chunk, fields| {
+            let DensityFields {
+                density,
+                gradient_sum,
+                gradient_square_sum,
+                boundary_gradient_sum,
+                boundary_motion_rate,
+                neighbor_count: count,
+            } = fields;
+            // the constants in locals, not read through the closure's references
+            // (which the pushes below make the compiler reload per candidate)
+            let (kernel, h2, volume, coincident2) = (*kernel, h2, volume, coincident2);
+            let first = ci * CHUNK;
+            chunk.boundary_read = 0;
+            chunk.skin_fluid.clear();
+            chunk.skin_fluid_start.clear();
+            chunk.skin_boundary.clear();
+            chunk.skin_boundary_start.clear();
+            chunk.skin_fluid_start.push(0);
+            chunk.skin_boundary_start.push(0);
+            if skin {
+                // skin builds are rare: their candidate lists get room for the
+                // (1 + skin)³ ≈ 1.16 times as many candidates as the largest lists
+                // within h this chunk has held, so that they do not grow (allocate)
+                // build after build
+                let room = |lists: usize| lists + lists / 4;
+                chunk.skin_fluid.reserve(room(chunk.fluid.capacity()));
+                chunk.skin_boundary.reserve(room(chunk.boundary.capacity()));
+                chunk.skin_fluid_start.reserve(CHUNK + 1);
+                chunk.skin_boundary_start.reserve(CHUNK + 1);
+            }
+            chunk.fluid.clear();
+            chunk.fluid_start.clear();
+            chunk.boundary.clear();
+            chunk.boundary_start.clear();
+            chunk.fluid_start.push(0);
+            chunk.boundary_start.push(0);
+            let mut fluid_cells = [(0u32, 0u32); 27];
+            // static cells, then kinematic cells
+            let mut boundary_cells = [(0u32, 0u32); 54];
+            // the smallest box around each of those cells' particles
+            let mut boundary_boxes = [(Vec3::ZERO, Vec3::ZERO); 54];
+            let (mut nf, mut nb) = (0, 0);
+            let mut last_key = u64::MAX;
+            for local in 0..density.len() {
+                let i = first + local;
+                let xi = position[i];
+                let key = grid.key_of(i);
+                if key != last_key {
+                    last_key = key;
+                    let keys = neighbor_keys(cell_of(xi, inv_cell));
+                    // the three grids share the keys of the 27 cells
+                    nf = grid.neighborhood_of(&keys, &mut fluid_cells);
+                    nb = 0;
+                    if has_boundary {
+                        nb = b_grid.neighborhood_bounded(
+                            &keys,
+                            &mut boundary_cells,
+                            &mut boundary_boxes,
+                        );
+                        let nk = k_grid.neighborhood_bounded(
+                            &keys,
+                            &mut boundary_cells[nb..],
+                            &mut boundary_boxes[nb..],
+                        );
+                        for to in &mut boundary_cells[nb..nb + nk] {
+                            *to = (to.0 + k_offset, to.1 + k_offset);
+                        }
+                        nb += nk;
+                        // a cell another cell of the build read is marked already:
+                        // the plain load spares most cells the atomic swap
+                        for &(a, b) in &boundary_cells[..nb] {
+                            let stamp = &read[a as usize];
+                            if stamp.load(Ordering::Relaxed) != build
+                                && stamp.swap(build, Ordering::Relaxed) != build
+                            {
+                                chunk.boundary_read += (b - a) as usize;
+                            }
+                        }
                     }
-                    chunk.fluid.clear();
-                    chunk.fluid_start.clear();
-                    chunk.boundary.clear();
-                    chunk.boundary_start.clear();
-                    chunk.fluid_start.push(0);
-                    chunk.boundary_start.push(0);
-                    let mut fluid_cells = [(0u32, 0u32); 27];
-                    // static cells, then kinematic cells
-                    let mut boundary_cells = [(0u32, 0u32); 54];
-                    // the smallest box around each of those cells' particles
-                    let mut boundary_boxes = [(Vec3::ZERO, Vec3::ZERO); 54];
-                    let (mut nf, mut nb) = (0, 0);
-                    let mut last_key = u64::MAX;
-                    for local in 0..density.len() {
-                        let i = first + local;
-                        let xi = position[i];
-                        let key = grid.key_of(i);
-                        if key != last_key {
-                            last_key = key;
-                            let keys = neighbor_keys(cell_of(xi, inv_cell));
-                            // the three grids share the keys of the 27 cells
-                            nf = grid.neighborhood_of(&keys, &mut fluid_cells);
-                            nb = 0;
-                            if has_boundary {
-                                nb = b_grid.neighborhood_bounded(
-                                    &keys,
-                                    &mut boundary_cells,
-                                    &mut boundary_boxes,
-                                );
-                                let nk = k_grid.neighborhood_bounded(
-                                    &keys,
-                                    &mut boundary_cells[nb..],
-                                    &mut boundary_boxes[nb..],
-                                );
-                                for to in &mut boundary_cells[nb..nb + nk] {
-                                    *to = (to.0 + k_offset, to.1 + k_offset);
-                                }
-                                nb += nk;
-                                // a cell another cell of the build read is marked already:
-                                // the plain load spares most cells the atomic swap
-                                for &(a, b) in &boundary_cells[..nb] {
-                                    let stamp = &read[a as usize];
-                                    if stamp.load(Ordering::Relaxed) != build
-                                        && stamp.swap(build, Ordering::Relaxed) != build
-                                    {
-                                        chunk.boundary_read += (b - a) as usize;
-                                    }
-                                }
-                            }
-                        }
-                        let mut sums = ParticleSums::new(w0, volume);
-                        // Gather the candidates within h without branching on the distance
-                        // (a branch taken for about one candidate in seven mispredicts often),
-                        // then evaluate the kernel for those only.
-                        let total: usize = fluid_cells[..nf]
-                            .iter()
-                            .chain(&boundary_cells[..nb])
-                            .map(|&(a, b)| (b - a) as usize)
-                            .sum();
-                        if chunk.candidates.len() < total {
-                            chunk.candidates.resize(total, 0);
-                        }
-                        let buf = &mut chunk.candidates[..total];
-                        let mut m = 0;
-                        for &(a, b) in &fluid_cells[..nf] {
-                            let a = a as usize;
-                            for (k, xj) in position[a..b as usize].iter().enumerate() {
-                                let j = a + k;
-                                let r2 = (xi - *xj).length_squared();
-                                buf[m] = j as u32;
-                                m += usize::from(r2 < hs2) & usize::from(j != i);
-                            }
-                        }
-                        if skin {
-                            chunk.skin_fluid.extend_from_slice(&buf[..m]);
-                            chunk.skin_fluid_start.push(chunk.skin_fluid.len() as u32);
-                        }
-                        for &j in &buf[..m] {
-                            let j = j as usize;
-                            let x_ij = xi - position[j];
-                            let r2 = x_ij.length_squared();
-                            if skin && r2 >= h2 {
-                                continue;
-                            }
-                            sums.fluid_pair(
-                                &kernel,
-                                (i, j),
-                                x_ij,
-                                r2,
-                                volume,
-                                (coincident, coincident2),
-                                &mut chunk.fluid,
-                            );
-                        }
-                        let mut m = 0;
-                        for (&(a, b), &(lo, hi)) in
-                            boundary_cells[..nb].iter().zip(&boundary_boxes[..nb])
-                        {
-                            // a cell whose particles all lie h or farther away (a wall's
-                            // patch that passes by) holds no neighbour: skip its candidates
-                            if (lo - xi).max(xi - hi).max(Vec3::ZERO).length_squared() >= hs2 {
-                                continue;
-                            }
-                            let a = a as usize;
-                            for (k, xb) in b_pos[a..b as usize].iter().enumerate() {
-                                let r2 = (xi - *xb).length_squared();
-                                buf[m] = (a + k) as u32;
-                                m += usize::from(r2 < hs2);
-                            }
-                        }
-                        if skin {
-                            chunk.skin_boundary.extend_from_slice(&buf[..m]);
-                            chunk
-                                .skin_boundary_start
-                                .push(chunk.skin_boundary.len() as u32);
-                        }
-                        for &j in &buf[..m] {
-                            let j = j as usize;
-                            let x_ij = xi - b_pos[j];
-                            if skin && x_ij.length_squared() >= h2 {
-                                continue;
-                            }
-                            let velocity = (j >= moving_from).then(|| b_vel[j]);
-                            sums.boundary_pair(
-                                &kernel,
-                                j,
-                                x_ij,
-                                b_vol[j],
-                                velocity,
-                                &mut chunk.boundary,
-                            );
-                        }
-                        chunk.fluid_start.push(chunk.fluid.len() as u32);
-                        chunk.boundary_start.push(chunk.boundary.len() as u32);
-                        density[local] = sums.rho;
-                        count[local] = sums.neighbors;
-                        gradient_sum[local] = sums.grad_sum + sums.b_grad;
-                        boundary_gradient_sum[local] = sums.b_grad;
-                        boundary_motion_rate[local] = sums.b_rate;
-                        gradient_square_sum[local] = volume * volume * sums.grad_sq;
+                }
+                let mut sums = ParticleSums::new(w0, volume);
+                // Gather the candidates within h without branching on the distance
+                // (a branch taken for about one candidate in seven mispredicts often),
+                // then evaluate the kernel for those only.
+                let total: usize = fluid_cells[..nf]
+                    .iter()
+                    .chain(&boundary_cells[..nb])
+                    .map(|&(a, b)| (b - a) as usize)
+                    .sum();
+                if chunk.candidates.len() < total {
+                    chunk.candidates.resize(total, 0);
+                }
+                let buf = &mut chunk.candidates[..total];
+                let mut m = 0;
+                for &(a, b) in &fluid_cells[..nf] {
+                    let a = a as usize;
+                    for (k, xj) in position[a..b as usize].iter().enumerate() {
+                        let j = a + k;
+                        let r2 = (xi - *xj).length_squared();
+                        buf[m] = j as u32;
+                        m += usize::from(r2 < hs2) & usize::from(j != i);
                     }
-                    keep_headroom(&mut chunk.fluid);
-                    keep_headroom(&mut chunk.boundary);
-                },
-            );
+                }
+                if skin {
+                    chunk.skin_fluid.extend_from_slice(&buf[..m]);
+                    chunk.skin_fluid_start.push(chunk.skin_fluid.len() as u32);
+                }
+                for &j in &buf[..m] {
+                    let j = j as usize;
+                    let x_ij = xi - position[j];
+                    let r2 = x_ij.length_squared();
+                    if skin && r2 >= h2 {
+                        continue;
+                    }
+                    sums.fluid_pair(
+                        &kernel,
+                        (i, j),
+                        x_ij,
+                        r2,
+                        volume,
+                        (coincident, coincident2),
+                        &mut chunk.fluid,
+                    );
+                }
+                let mut m = 0;
+                for (&(a, b), &(lo, hi)) in boundary_cells[..nb].iter().zip(&boundary_boxes[..nb]) {
+                    // a cell whose particles all lie h or farther away (a wall's
+                    // patch that passes by) holds no neighbour: skip its candidates
+                    if (lo - xi).max(xi - hi).max(Vec3::ZERO).length_squared() >= hs2 {
+                        continue;
+                    }
+                    let a = a as usize;
+                    for (k, xb) in b_pos[a..b as usize].iter().enumerate() {
+                        let r2 = (xi - *xb).length_squared();
+                        buf[m] = (a + k) as u32;
+                        m += usize::from(r2 < hs2);
+                    }
+                }
+                if skin {
+                    chunk.skin_boundary.extend_from_slice(&buf[..m]);
+                    chunk
+                        .skin_boundary_start
+                        .push(chunk.skin_boundary.len() as u32);
+                }
+                for &j in &buf[..m] {
+                    let j = j as usize;
+                    let x_ij = xi - b_pos[j];
+                    if skin && x_ij.length_squared() >= h2 {
+                        continue;
+                    }
+                    let velocity = (j >= moving_from).then(|| b_vel[j]);
+                    sums.boundary_pair(&kernel, j, x_ij, b_vol[j], velocity, &mut chunk.boundary);
+                }
+                chunk.fluid_start.push(chunk.fluid.len() as u32);
+                chunk.boundary_start.push(chunk.boundary.len() as u32);
+                density[local] = sums.rho;
+                count[local] = sums.neighbors;
+                gradient_sum[local] = sums.grad_sum + sums.b_grad;
+                boundary_gradient_sum[local] = sums.b_grad;
+                boundary_motion_rate[local] = sums.b_rate;
+                gradient_square_sum[local] = volume * volume * sums.grad_sq;
+            }
+            keep_headroom(&mut chunk.fluid);
+            keep_headroom(&mut chunk.boundary);
+        });
         self.boundary_active = self.chunks[..self.active]
             .iter()
             .map(|c| c.boundary_read)
@@ -717,100 +727,73 @@ impl NeighborLists {
         let b_vol = &boundary.volume;
         let b_vel = &boundary.velocity;
         let moving_from = boundary.moving_start();
-        let DensityFields {
-            density,
-            gradient_sum,
-            gradient_square_sum,
-            boundary_gradient_sum,
-            boundary_motion_rate,
-            neighbor_count,
-        } = out;
-        self.chunks[..self.active]
-            .par_iter_mut()
-            .zip(density.par_chunks_mut(CHUNK))
-            .zip(gradient_sum.par_chunks_mut(CHUNK))
-            .zip(gradient_square_sum.par_chunks_mut(CHUNK))
-            .zip(neighbor_count.par_chunks_mut(CHUNK))
-            .zip(boundary_gradient_sum.par_chunks_mut(CHUNK))
-            .zip(boundary_motion_rate.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(
-                |(
-                    ci,
-                    (
-                        (
-                            ((((chunk, density), gradient_sum), gradient_square_sum), count),
-                            boundary_gradient_sum,
-                        ),
-                        boundary_motion_rate,
-                    ),
-                )| {
-                    let (kernel, h2, volume, coincident2) = (*kernel, h2, volume, coincident2);
-                    let first = ci * CHUNK;
-                    chunk.fluid.clear();
-                    chunk.fluid_start.clear();
-                    chunk.boundary.clear();
-                    chunk.boundary_start.clear();
-                    chunk.fluid_start.push(0);
-                    chunk.boundary_start.push(0);
-                    for local in 0..density.len() {
-                        let i = first + local;
-                        let xi = position[i];
-                        let mut sums = ParticleSums::new(w0, volume);
-                        let (a, b) = (
-                            chunk.skin_fluid_start[local] as usize,
-                            chunk.skin_fluid_start[local + 1] as usize,
-                        );
-                        for &j in &chunk.skin_fluid[a..b] {
-                            let j = j as usize;
-                            let x_ij = xi - position[j];
-                            let r2 = x_ij.length_squared();
-                            if r2 >= h2 {
-                                continue;
-                            }
-                            sums.fluid_pair(
-                                &kernel,
-                                (i, j),
-                                x_ij,
-                                r2,
-                                volume,
-                                (coincident, coincident2),
-                                &mut chunk.fluid,
-                            );
-                        }
-                        let (a, b) = (
-                            chunk.skin_boundary_start[local] as usize,
-                            chunk.skin_boundary_start[local + 1] as usize,
-                        );
-                        for &j in &chunk.skin_boundary[a..b] {
-                            let j = j as usize;
-                            let x_ij = xi - b_pos[j];
-                            if x_ij.length_squared() >= h2 {
-                                continue;
-                            }
-                            let velocity = (j >= moving_from).then(|| b_vel[j]);
-                            sums.boundary_pair(
-                                &kernel,
-                                j,
-                                x_ij,
-                                b_vol[j],
-                                velocity,
-                                &mut chunk.boundary,
-                            );
-                        }
-                        chunk.fluid_start.push(chunk.fluid.len() as u32);
-                        chunk.boundary_start.push(chunk.boundary.len() as u32);
-                        density[local] = sums.rho;
-                        count[local] = sums.neighbors;
-                        gradient_sum[local] = sums.grad_sum + sums.b_grad;
-                        boundary_gradient_sum[local] = sums.b_grad;
-                        boundary_motion_rate[local] = sums.b_rate;
-                        gradient_square_sum[local] = volume * volume * sums.grad_sq;
+        out.par_chunks(&mut self.chunks[..self.active], |ci, chunk, fields| {
+            let DensityFields {
+                density,
+                gradient_sum,
+                gradient_square_sum,
+                boundary_gradient_sum,
+                boundary_motion_rate,
+                neighbor_count: count,
+            } = fields;
+            let (kernel, h2, volume, coincident2) = (*kernel, h2, volume, coincident2);
+            let first = ci * CHUNK;
+            chunk.fluid.clear();
+            chunk.fluid_start.clear();
+            chunk.boundary.clear();
+            chunk.boundary_start.clear();
+            chunk.fluid_start.push(0);
+            chunk.boundary_start.push(0);
+            for local in 0..density.len() {
+                let i = first + local;
+                let xi = position[i];
+                let mut sums = ParticleSums::new(w0, volume);
+                let (a, b) = (
+                    chunk.skin_fluid_start[local] as usize,
+                    chunk.skin_fluid_start[local + 1] as usize,
+                );
+                for &j in &chunk.skin_fluid[a..b] {
+                    let j = j as usize;
+                    let x_ij = xi - position[j];
+                    let r2 = x_ij.length_squared();
+                    if r2 >= h2 {
+                        continue;
                     }
-                    keep_headroom(&mut chunk.fluid);
-                    keep_headroom(&mut chunk.boundary);
-                },
-            );
+                    sums.fluid_pair(
+                        &kernel,
+                        (i, j),
+                        x_ij,
+                        r2,
+                        volume,
+                        (coincident, coincident2),
+                        &mut chunk.fluid,
+                    );
+                }
+                let (a, b) = (
+                    chunk.skin_boundary_start[local] as usize,
+                    chunk.skin_boundary_start[local + 1] as usize,
+                );
+                for &j in &chunk.skin_boundary[a..b] {
+                    let j = j as usize;
+                    let x_ij = xi - b_pos[j];
+                    if x_ij.length_squared() >= h2 {
+                        continue;
+                    }
+                    let velocity = (j >= moving_from).then(|| b_vel[j]);
+                    sums.boundary_pair(&kernel, j, x_ij, b_vol[j], velocity, &mut chunk.boundary);
+                }
+                chunk.fluid_start.push(chunk.fluid.len() as u32);
+                chunk.boundary_start.push(chunk.boundary.len() as u32);
+                density[local] = sums.rho;
+                count[local] = sums.neighbors;
+                gradient_sum[local] = sums.grad_sum + sums.b_grad;
+                boundary_gradient_sum[local] = sums.b_grad;
+                boundary_motion_rate[local] = sums.b_rate;
+                gradient_square_sum[local] = volume * volume * sums.grad_sq;
+            }
+            keep_headroom(&mut chunk.fluid);
+            keep_headroom(&mut chunk.boundary);
+        });
     }
 
     /// Runs `f(i, fluid_neighbors, boundary_neighbors, &mut out[i])` for every particle in
